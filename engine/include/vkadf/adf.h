@@ -1,0 +1,118 @@
+// Stages 3 and 4 of the pipeline: the adaptively sampled distance field, how it is built from
+// a distance oracle, and the C++ reference reconstruction every GPU result is checked against.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include <glm/glm.hpp>
+
+#include "vkadf/distance.h"
+#include "vkadf/result.h"
+
+namespace vkadf {
+
+enum class Mode : std::uint32_t { trilinear = 0, pseudo_tricubic = 1, tricubic = 2 };
+const char* to_string(Mode mode);
+Result<Mode> parse_mode(const std::string& text);
+// Stored values per corner: 1 (f), 4 (f, fx, fy, fz) or 8 (+ fxy, fxz, fyz, fxyz).
+std::uint32_t values_per_corner(Mode mode);
+// Bytes per corner as stored on the GPU (fp16 values; tricubic uses two RGBA16F texels).
+std::uint32_t bytes_per_corner(Mode mode);
+
+inline constexpr int kMinLevel = 1;
+inline constexpr int kMaxLevel = 12;
+
+// The octree as it is stored, uploaded and traced. Node words and corner layout are defined
+// in shaders/layout.h. Corner values are in root units: distances divided by root_size,
+// derivatives taken with respect to root-normalized coordinates (so fx, fy, fz are unchanged
+// and the mixed partials are multiplied by root_size). That keeps fp16 precision independent
+// of the model's scale. They are kept exactly as the GPU sees them (rounded to fp16), so the
+// C++ reconstruction and the GPU's agree to rounding of the arithmetic alone.
+struct Adf {
+    Mode mode = Mode::pseudo_tricubic;
+    std::uint32_t max_level = 0;   // deepest level allowed when it was built
+    double max_error = 0.0;        // relative to root_size
+    bool surface = true;           // surface ADF (only cells near the surface refined)
+    glm::dvec3 root_min{0.0};      // the root cube, world space
+    double root_size = 1.0;
+    glm::vec3 bbox_min{0.0f};      // the mesh's bbox (cameras frame it)
+    glm::vec3 bbox_max{0.0f};
+
+    std::vector<std::uint32_t> nodes;         // breadth-first node words
+    std::vector<std::uint32_t> leaf_corners;  // 8 corner-sample indices per leaf
+    std::vector<float> corner_values;         // values_per_corner(mode) floats per corner
+
+    std::size_t leaf_count() const { return leaf_corners.size() / 8; }
+    std::size_t corner_count() const;
+};
+
+// Bytes the ADF takes on the GPU: node buffer, leaf buffer and the 3D image as allocated.
+std::size_t gpu_bytes(const Adf& adf);
+// The 3D image extent that holds the corner texels (width, height, depth).
+glm::uvec3 corner_image_extent(const Adf& adf);
+
+// Checks every invariant the tracer relies on: node order (children after parents, so no
+// cycles), indices in range, depth <= max_level, finite values, sizes that add up. Run by
+// load_adf and before every upload.
+Status validate(const Adf& adf);
+
+struct LevelStats {
+    std::size_t cells = 0;   // cells at this level
+    std::size_t leaves = 0;  // of them leaves
+    std::size_t tested = 0;  // cells whose error was tested
+};
+
+struct BuildStats {
+    std::vector<LevelStats> levels;  // index = level
+    std::size_t cells = 0;           // all octree cells
+    std::size_t leaves = 0;
+    std::size_t surface_leaves = 0;
+    std::size_t corners = 0;         // unique corner samples
+    std::size_t distance_queries = 0;
+    std::size_t bytes = 0;           // gpu_bytes()
+    double seconds = 0.0;
+    SignMethod sign = SignMethod::automatic;
+};
+
+struct BuildProgress {
+    int level = 0;
+    std::size_t cells_at_level = 0;
+    std::size_t cells_so_far = 0;
+    double seconds = 0.0;
+};
+
+struct BuildParams {
+    Mode mode = Mode::pseudo_tricubic;
+    int max_level = 8;        // kMinLevel..kMaxLevel
+    double max_error = 1e-3;  // relative to the root side; > 0
+    bool surface = true;      // false: a full ADF, every cell error-bounded
+    // The builder estimates its memory before each level and stops with an error past this.
+    std::size_t max_memory_bytes = 0;  // 0: half of physical memory
+    std::function<void(const BuildProgress&)> progress;  // called after each level
+};
+Status validate(const BuildParams& params);
+
+// The root cube: centred on the bbox, side 1.02 x its largest edge.
+void root_cube(glm::vec3 bbox_min, glm::vec3 bbox_max, glm::dvec3& root_min, double& root_size);
+
+// Top-down, error-bounded build (see engine/src/build/builder.cpp for the scheme).
+Result<Adf> build_adf(const DistanceOracle& oracle, const BuildParams& params,
+                      BuildStats* stats = nullptr);
+
+// Reconstruction at a world point: descends the octree to the leaf holding it (points outside
+// the root are clamped to it) and evaluates the leaf's scheme. gradient, if given, receives
+// the analytic gradient of the reconstruction (world space). level, if given, the leaf's level.
+float sample(const Adf& adf, const glm::vec3& point, glm::vec3* gradient = nullptr,
+             int* level = nullptr);
+
+// .adf files: versioned, checksummed, validated on load (see engine/src/format/adf_file.cpp).
+Status save_adf(const Adf& adf, const std::string& path);
+Result<Adf> load_adf(const std::string& path);
+Result<Adf> parse_adf(const std::uint8_t* data, std::size_t size);
+std::vector<std::uint8_t> serialize_adf(const Adf& adf);
+
+}  // namespace vkadf

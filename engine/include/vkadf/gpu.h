@@ -1,0 +1,134 @@
+// Stage 5 of the pipeline: the ADF on a Vulkan device and the compute sphere tracer.
+//
+// Embedding follows the model of Dear ImGui's Vulkan backend: fill a ContextCreateInfo with
+// the host's instance, physical device, device and queue (or leave them null and vkadf creates
+// its own), upload ADFs to resources the caller owns, then record the trace dispatch into the
+// host's command buffer. vkadf never destroys what it borrowed and keeps no global state.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <vulkan/vulkan.h>
+
+#include "vkadf/adf.h"
+#include "vkadf/camera.h"
+#include "vkadf/image.h"
+#include "vkadf/result.h"
+
+namespace vkadf {
+
+struct ContextCreateInfo {
+    // --- Own mode (instance == VK_NULL_HANDLE): vkadf creates instance, device and queue.
+    bool validation = false;  // VK_LAYER_KHRONOS_validation with synchronization validation;
+                              // creation fails with a clear error if the layer is missing
+    std::vector<const char*> instance_extensions;  // e.g. glfwGetRequiredInstanceExtensions
+    std::vector<const char*> device_extensions;    // e.g. VK_KHR_swapchain
+    // Picks the first device whose name contains this (empty: prefer discrete GPUs).
+    std::string device_name;
+
+    // --- Borrowed mode: all of instance, physical_device, device, queue set by the host.
+    VkInstance instance = VK_NULL_HANDLE;
+    VkPhysicalDevice physical_device = VK_NULL_HANDLE;
+    VkDevice device = VK_NULL_HANDLE;
+    std::uint32_t queue_family = 0;  // must support compute
+    VkQueue queue = VK_NULL_HANDLE;
+    VkPipelineCache pipeline_cache = VK_NULL_HANDLE;  // optional
+    const VkAllocationCallbacks* allocator = nullptr; // optional
+
+    // Receives every validation message (own mode with validation on). Messages are also
+    // counted; see Context::validation_messages().
+    std::function<void(const std::string&)> on_validation_message;
+};
+
+class Context {
+public:
+    static Result<std::unique_ptr<Context>> create(const ContextCreateInfo& info);
+    ~Context();  // destroys only what it created
+    Context(const Context&) = delete;
+    Context& operator=(const Context&) = delete;
+
+    VkInstance instance() const { return instance_; }
+    VkPhysicalDevice physical_device() const { return physical_device_; }
+    VkDevice device() const { return device_; }
+    VkQueue queue() const { return queue_; }
+    std::uint32_t queue_family() const { return queue_family_; }
+    VkPipelineCache pipeline_cache() const { return pipeline_cache_; }
+    const VkAllocationCallbacks* allocator() const { return allocator_; }
+    const VkPhysicalDeviceProperties& properties() const { return properties_; }
+    std::string device_name() const { return properties_.deviceName; }
+    bool owns_device() const { return owns_device_; }
+    // Valid bits of timestamps on queue_family() (0: the queue cannot write timestamps).
+    std::uint32_t timestamp_valid_bits() const { return timestamp_valid_bits_; }
+
+    // Validation messages seen so far (warnings and errors; info/verbose are ignored).
+    std::size_t validation_message_count() const;
+    std::vector<std::string> validation_messages() const;
+
+    // Records work with `record` into a one-time command buffer, submits it to the queue
+    // and waits for it (a fence). For uploads, read-backs and offscreen frames.
+    Status submit_and_wait(const std::function<void(VkCommandBuffer)>& record);
+    // A memory type with the bits in `type_bits` and all of `properties`.
+    Result<std::uint32_t> find_memory_type(std::uint32_t type_bits,
+                                           VkMemoryPropertyFlags properties) const;
+
+    struct State;  // validation bookkeeping (internal)
+
+private:
+    Context() = default;
+    VkInstance instance_ = VK_NULL_HANDLE;
+    VkPhysicalDevice physical_device_ = VK_NULL_HANDLE;
+    VkDevice device_ = VK_NULL_HANDLE;
+    VkQueue queue_ = VK_NULL_HANDLE;
+    std::uint32_t queue_family_ = 0;
+    std::uint32_t timestamp_valid_bits_ = 0;
+    VkPipelineCache pipeline_cache_ = VK_NULL_HANDLE;
+    const VkAllocationCallbacks* allocator_ = nullptr;
+    VkPhysicalDeviceProperties properties_{};
+    VkDebugUtilsMessengerEXT messenger_ = VK_NULL_HANDLE;
+    VkCommandPool command_pool_ = VK_NULL_HANDLE;
+    VkFence fence_ = VK_NULL_HANDLE;
+    bool owns_instance_ = false;
+    bool owns_device_ = false;
+    std::unique_ptr<State> state_;
+    friend struct ContextAccess;
+};
+
+// A buffer or image with its own memory (one allocation each: ADFs are few and large).
+struct GpuBuffer {
+    VkBuffer buffer = VK_NULL_HANDLE;
+    VkDeviceMemory memory = VK_NULL_HANDLE;
+    VkDeviceSize size = 0;
+};
+struct GpuImage {
+    VkImage image = VK_NULL_HANDLE;
+    VkDeviceMemory memory = VK_NULL_HANDLE;
+    VkImageView view = VK_NULL_HANDLE;
+    VkFormat format = VK_FORMAT_UNDEFINED;
+    VkExtent3D extent{0, 0, 0};
+    VkDeviceSize bytes = 0;  // size of its memory
+};
+
+// An ADF on the device. The caller owns it and frees it with destroy_gpu_adf() before the
+// context goes. After upload the corner image is in SHADER_READ_ONLY_OPTIMAL and all
+// buffers are visible to compute shaders (the upload waits for its own transfer).
+struct GpuAdf {
+    Mode mode = Mode::pseudo_tricubic;
+    std::uint32_t max_level = 0;
+    glm::dvec3 root_min{0.0};
+    double root_size = 1.0;
+    glm::vec3 bbox_min{0.0f}, bbox_max{0.0f};
+    GpuBuffer nodes;    // uint32 node words
+    GpuBuffer leaves;   // 8 uint32 corner indices per leaf
+    GpuImage corners;   // the corner samples (layout.h)
+    VkDeviceSize bytes() const { return nodes.size + leaves.size + corners.bytes; }
+};
+// Validates the ADF (validate(const Adf&)) first: nothing is created for an invalid one.
+Result<GpuAdf> upload_adf(Context& context, const Adf& adf);
+void destroy_gpu_adf(Context& context, GpuAdf& adf);
+
+}  // namespace vkadf

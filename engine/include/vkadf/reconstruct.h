@@ -1,0 +1,33 @@
+// The three reconstructions of one cell, as 7 one-dimensional steps (4 along x, 2 along y,
+// 1 along z). This is the C++ reference; shaders/reconstruct.glsl is the GPU's, and the test
+// suite checks that they agree.
+#pragma once
+
+#include <glm/glm.hpp>
+
+#include "vkadf/adf.h"
+
+namespace vkadf {
+
+// Corner c = i + 2j + 4k. Values are world-space; `size` is the cell side h.
+struct CellSamples {
+    float f[8] = {};
+    glm::vec3 g[8] = {};   // fx, fy, fz
+    float fxy[8] = {};     // tricubic only
+    float fxz[8] = {};
+    float fyz[8] = {};
+    float fxyz[8] = {};
+};
+
+struct Reconstruction {
+    float value;
+    glm::vec3 gradient;  // analytic gradient of the reconstruction, world space
+};
+
+// uvw in [0,1]^3 (local coordinates in the cell), h the cell side.
+Reconstruction reconstruct(Mode mode, const CellSamples& cell, const glm::vec3& uvw, float h);
+
+// Loads the samples of a leaf from the stored corner values.
+CellSamples cell_samples(const Adf& adf, std::uint32_t leaf);
+
+}  // namespace vkadf

@@ -1,0 +1,106 @@
+// The sphere tracer: records a compute dispatch that renders an uploaded ADF into images the
+// host owns, and an offscreen renderer built on it that returns a Frame.
+//
+// Synchronisation contract of Tracer::record (checked by the validation layer in the tests):
+//  - before: every target image is in VK_IMAGE_LAYOUT_GENERAL and earlier accesses to it have
+//    been made available to VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT / VK_ACCESS_SHADER_WRITE_BIT
+//    by the host's own barrier; the GpuAdf is as upload_adf() left it.
+//  - during: one vkCmdDispatch writes the targets (storage-image writes only), reads the ADF.
+//  - after: the host inserts a barrier from COMPUTE_SHADER / SHADER_WRITE to whatever reads
+//    the images next. record() itself inserts no barrier and changes no layout.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+
+#include <vulkan/vulkan.h>
+
+#include "vkadf/camera.h"
+#include "vkadf/gpu.h"
+#include "vkadf/image.h"
+
+namespace vkadf {
+
+enum class View : std::uint32_t { shaded = 0, normals = 1, level_heatmap = 2, steps_heatmap = 3 };
+
+struct TraceOptions {
+    View view = View::shaded;
+    std::uint32_t max_steps = 256;  // sphere-tracing steps per ray, 1..65535
+    float hit_epsilon = 2e-5f;      // surface threshold, relative to the root side
+    float step_scale = 1.0f;        // (0, 1]: under-relaxation of each step
+    bool depth = true;              // write the depth target
+    bool normal = true;             // write the normal target
+    bool stats = false;             // write steps | cells << 16 per pixel
+};
+Status validate(const TraceOptions& options);
+
+// Storage-image views of the host's images, all width x height:
+// colour R8G8B8A8_UNORM, depth R32_SFLOAT, normal R32G32B32A32_SFLOAT, stats R32_UINT. All
+// four must be valid views (an output that is switched off is still bound, not written).
+struct TraceTargets {
+    VkImageView colour = VK_NULL_HANDLE;
+    VkImageView depth = VK_NULL_HANDLE;
+    VkImageView normal = VK_NULL_HANDLE;
+    VkImageView stats = VK_NULL_HANDLE;
+    std::uint32_t width = 0;
+    std::uint32_t height = 0;
+};
+
+// A descriptor set tying one GpuAdf to one set of targets; make one per swapchain image.
+struct TraceBinding {
+    VkDescriptorSet set = VK_NULL_HANDLE;
+    Mode mode = Mode::pseudo_tricubic;
+    std::uint32_t width = 0, height = 0;
+};
+
+class Tracer {
+public:
+    // Creates the pipelines of all three reconstructions (one shader, specialised by mode).
+    static Result<std::unique_ptr<Tracer>> create(Context& context);
+    ~Tracer();
+    Tracer(const Tracer&) = delete;
+    Tracer& operator=(const Tracer&) = delete;
+
+    Result<TraceBinding> bind(const GpuAdf& adf, const TraceTargets& targets);
+    void unbind(TraceBinding& binding);
+
+    // Records the dispatch (see the synchronisation contract above).
+    Status record(VkCommandBuffer cmd, const TraceBinding& binding, const GpuAdf& adf,
+                  const Camera& camera, const TraceOptions& options) const;
+
+    struct Impl;
+
+private:
+    explicit Tracer(std::unique_ptr<Impl> impl);
+    std::unique_ptr<Impl> impl_;
+};
+
+struct FrameTiming {
+    double gpu_ms = 0.0;   // between timestamps around the dispatch
+    double wall_ms = 0.0;  // submit to fence, on the host
+};
+
+// Renders offscreen into images it owns and reads them back into a Frame.
+class OffscreenRenderer {
+public:
+    static Result<std::unique_ptr<OffscreenRenderer>> create(Context& context, Tracer& tracer,
+                                                             std::uint32_t width, std::uint32_t height);
+    ~OffscreenRenderer();
+    OffscreenRenderer(const OffscreenRenderer&) = delete;
+    OffscreenRenderer& operator=(const OffscreenRenderer&) = delete;
+
+    // read_back = false renders and times only (benchmarks).
+    Result<Frame> render(const GpuAdf& adf, const Camera& camera, const TraceOptions& options,
+                         FrameTiming* timing = nullptr, bool read_back = true);
+
+    struct Impl;
+
+private:
+    explicit OffscreenRenderer(std::unique_ptr<Impl> impl);
+    std::unique_ptr<Impl> impl_;
+};
+
+// Largest image side the offscreen renderer accepts.
+inline constexpr std::uint32_t kMaxImageSide = 16384;
+
+}  // namespace vkadf

@@ -1,0 +1,328 @@
+// Top-down, error-bounded ADF builder.
+//
+// The octree is built one level at a time. Every position the builder ever evaluates (cell
+// corners and error-test points) lies on one integer grid two levels finer than the deepest
+// cell, so the exact distance at a position is computed once, in parallel, and shared by every
+// cell that touches it; corner samples are shared the same way. For each cell at a level:
+//   1. corners and centre are evaluated exactly;
+//   2. a cell that cannot hold the surface (|d(centre)| > half its diagonal + max error) stays
+//      a leaf in a surface ADF and is marked empty, so the tracer can skip it;
+//   3. otherwise the reconstruction from the corner samples, exactly as the GPU sees them
+//      (rounded to fp16), is compared with the exact distance at the error-test points, and
+//      the cell is split while the error exceeds max_error and the level is below max_level.
+// Levels are emitted in breadth-first order, so the 8 children of a cell are contiguous and
+// come after it, as shaders/layout.h requires.
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <string>
+#include <unordered_map>
+#include <vector>
+
+#include <glm/gtc/packing.hpp>
+
+#include "shaders/layout.h"
+#include "util/parallel.h"
+#include "vkadf/adf.h"
+#include "vkadf/reconstruct.h"
+
+#include <unistd.h>
+
+namespace vkadf {
+namespace {
+
+namespace L = layout;
+
+using Key = std::uint64_t;
+constexpr int kKeyBits = 21;  // per axis: enough for a grid of 2^(12 + 2) + 1 points
+
+Key make_key(const glm::ivec3& p) {
+    return Key(p.x) | (Key(p.y) << kKeyBits) | (Key(p.z) << (2 * kKeyBits));
+}
+
+struct Exact {
+    float distance;     // root units
+    glm::vec3 gradient;
+};
+
+// The error-test points of a cell in quarters of its side: Frisken's 19 (centre, 6 face
+// centres, 12 edge midpoints: every point of {0, 2, 4}^3 that is not a corner) plus the 8
+// points at (1/4, 3/4)^3. All lie on the grid two levels below the cell.
+std::vector<glm::ivec3> make_test_points() {
+    std::vector<glm::ivec3> points;
+    for (int z = 0; z <= 4; z += 2)
+        for (int y = 0; y <= 4; y += 2)
+            for (int x = 0; x <= 4; x += 2)
+                if (!((x == 0 || x == 4) && (y == 0 || y == 4) && (z == 0 || z == 4)))
+                    points.emplace_back(x, y, z);
+    for (int z = 1; z <= 3; z += 2)
+        for (int y = 1; y <= 3; y += 2)
+            for (int x = 1; x <= 3; x += 2) points.emplace_back(x, y, z);
+    return points;
+}
+
+float to_fp16(float value) {
+    return glm::unpackHalf1x16(glm::packHalf1x16(glm::clamp(value, -65504.0f, 65504.0f)));
+}
+
+std::size_t physical_memory() {
+    const long pages = sysconf(_SC_PHYS_PAGES), page = sysconf(_SC_PAGE_SIZE);
+    return pages > 0 && page > 0 ? std::size_t(pages) * std::size_t(page) : std::size_t(8) << 30;
+}
+
+class Builder {
+public:
+    Builder(const DistanceOracle& oracle, const BuildParams& params)
+        : oracle_(oracle), params_(params), test_points_(make_test_points()) {
+        const Mesh& mesh = oracle.mesh();
+        adf_.mode = params.mode;
+        adf_.max_level = std::uint32_t(params.max_level);
+        adf_.max_error = params.max_error;
+        adf_.surface = params.surface;
+        adf_.bbox_min = mesh.bbox_min;
+        adf_.bbox_max = mesh.bbox_max;
+        root_cube(mesh.bbox_min, mesh.bbox_max, adf_.root_min, adf_.root_size);
+        grid_levels_ = params.max_level + 2;
+        grid_scale_ = 1.0 / double(1 << grid_levels_);
+        memory_budget_ = params.max_memory_bytes ? params.max_memory_bytes : physical_memory() / 2;
+    }
+
+    Result<Adf> run(BuildStats* stats_out) {
+        const auto start = std::chrono::steady_clock::now();
+        BuildStats stats;
+        std::vector<glm::ivec3> cells{glm::ivec3(0)};  // origins on the fine grid
+        for (int level = 0; !cells.empty(); ++level) {
+            if (Status s = check_memory(cells.size(), level); !s) return s.error();
+            const int side = 1 << (grid_levels_ - level);  // cell side in grid steps
+            LevelStats level_stats;
+            level_stats.cells = cells.size();
+
+            // 1. Corners and centres, exactly.
+            std::vector<Key> keys;
+            keys.reserve(cells.size() * 9);
+            for (const glm::ivec3& o : cells) {
+                for (int c = 0; c < 8; ++c)
+                    keys.push_back(make_key(o + side * glm::ivec3(c & 1, (c >> 1) & 1, c >> 2)));
+                keys.push_back(make_key(o + glm::ivec3(side / 2)));
+            }
+            evaluate(keys);
+            std::vector<std::uint32_t> corners(cells.size() * 8);
+            for (std::size_t i = 0; i < cells.size(); ++i)
+                for (int c = 0; c < 8; ++c) corners[8 * i + c] = corner_index(keys[9 * i + c], level);
+
+            // 2. Which cells may hold the surface, and which need their error tested.
+            const float h = float(side * grid_scale_);  // root units
+            const float half_diagonal = 0.5f * std::sqrt(3.0f) * h;
+            const float max_error = float(params_.max_error);
+            std::vector<std::uint8_t> near_surface(cells.size()), test(cells.size());
+            for (std::size_t i = 0; i < cells.size(); ++i) {
+                const float d = cache_.at(keys[9 * i + 8]).distance;
+                near_surface[i] = std::fabs(d) <= half_diagonal + max_error;
+                test[i] = level < params_.max_level && (near_surface[i] || !params_.surface);
+            }
+
+            // 3. Error test: exact distance at the test points against the reconstruction.
+            keys.clear();
+            for (std::size_t i = 0; i < cells.size(); ++i)
+                if (test[i])
+                    for (const glm::ivec3& t : test_points_) keys.push_back(make_key(cells[i] + t * (side / 4)));
+            evaluate(keys);
+            std::vector<std::uint8_t> split(cells.size(), 0);
+            parallel_for(cells.size(), 256, [&](std::size_t begin, std::size_t end) {
+                for (std::size_t i = begin; i < end; ++i) {
+                    if (!test[i]) continue;
+                    const CellSamples samples = gather(&corners[8 * i]);
+                    for (const glm::ivec3& t : test_points_) {
+                        const float exact = cache_.at(make_key(cells[i] + t * (side / 4))).distance;
+                        const float value = reconstruct(adf_.mode, samples, glm::vec3(t) * 0.25f, h).value;
+                        if (!(std::fabs(value - exact) <= max_error)) {
+                            split[i] = 1;
+                            break;
+                        }
+                    }
+                }
+            });
+
+            // 4. Emit this level's nodes; children go to the next level in order.
+            std::vector<glm::ivec3> next;
+            const std::size_t next_base = adf_.nodes.size() + cells.size();
+            for (std::size_t i = 0; i < cells.size(); ++i) {
+                level_stats.tested += test[i];
+                if (split[i]) {
+                    adf_.nodes.push_back((L::NODE_INTERNAL << L::NODE_TYPE_SHIFT) |
+                                         std::uint32_t(next_base + next.size()));
+                    for (int c = 0; c < 8; ++c)
+                        next.push_back(cells[i] + (side / 2) * glm::ivec3(c & 1, (c >> 1) & 1, c >> 2));
+                    continue;
+                }
+                const std::uint32_t type = near_surface[i] ? L::NODE_LEAF_SURFACE : L::NODE_LEAF_EMPTY;
+                adf_.nodes.push_back((type << L::NODE_TYPE_SHIFT) | std::uint32_t(adf_.leaf_count()));
+                adf_.leaf_corners.insert(adf_.leaf_corners.end(), &corners[8 * i], &corners[8 * i + 8]);
+                ++level_stats.leaves;
+                stats.surface_leaves += near_surface[i];
+            }
+            stats.levels.push_back(level_stats);
+            stats.cells += cells.size();
+            cells = std::move(next);
+            if (params_.progress) {
+                BuildProgress progress;
+                progress.level = level;
+                progress.cells_at_level = level_stats.cells;
+                progress.cells_so_far = stats.cells;
+                progress.seconds = seconds_since(start);
+                params_.progress(progress);
+            }
+        }
+        stats.leaves = adf_.leaf_count();
+        stats.corners = adf_.corner_count();
+        stats.distance_queries = queries_;
+        stats.bytes = gpu_bytes(adf_);
+        stats.seconds = seconds_since(start);
+        stats.sign = oracle_.sign_method();
+        if (stats_out) *stats_out = stats;
+        if (Status valid = validate(adf_); !valid) return valid.error();  // a builder bug, not bad input
+        return std::move(adf_);
+    }
+
+private:
+    static double seconds_since(std::chrono::steady_clock::time_point start) {
+        return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    }
+
+    glm::dvec3 world(Key key) const {
+        const glm::dvec3 grid(double(key & ((Key(1) << kKeyBits) - 1)),
+                              double((key >> kKeyBits) & ((Key(1) << kKeyBits) - 1)),
+                              double(key >> (2 * kKeyBits)));
+        return adf_.root_min + grid * (grid_scale_ * adf_.root_size);
+    }
+
+    // Exact distance at every key not yet known, on all threads.
+    void evaluate(std::vector<Key>& keys) {
+        std::vector<Key> missing;
+        missing.reserve(keys.size());
+        for (Key k : keys)
+            if (!cache_.count(k)) missing.push_back(k);
+        std::sort(missing.begin(), missing.end());
+        missing.erase(std::unique(missing.begin(), missing.end()), missing.end());
+        if (missing.empty()) return;
+        std::vector<glm::dvec3> points(missing.size());
+        for (std::size_t i = 0; i < missing.size(); ++i) points[i] = world(missing[i]);
+        std::vector<DistanceSample> samples(points.size());
+        oracle_.query_many(points, samples);
+        queries_ += points.size();
+        cache_.reserve(cache_.size() + missing.size());
+        const double inv_root = 1.0 / adf_.root_size;
+        for (std::size_t i = 0; i < missing.size(); ++i)
+            cache_.emplace(missing[i], Exact{float(samples[i].distance * inv_root), glm::vec3(samples[i].gradient)});
+    }
+
+    // The corner sample at `key`, created on first use from the exact values.
+    std::uint32_t corner_index(Key key, int level) {
+        auto [it, inserted] = corners_.try_emplace(key, std::uint32_t(adf_.corner_count()));
+        if (!inserted) return it->second;
+        const Exact& e = cache_.at(key);
+        adf_.corner_values.push_back(to_fp16(e.distance));
+        if (adf_.mode != Mode::trilinear) {
+            for (int a = 0; a < 3; ++a) adf_.corner_values.push_back(to_fp16(e.gradient[a]));
+        }
+        if (adf_.mode == Mode::tricubic) {
+            const MixedPartials m = mixed_partials(world(key), level);
+            for (float v : {m.fxy, m.fxz, m.fyz, m.fxyz}) adf_.corner_values.push_back(to_fp16(v));
+        }
+        return it->second;
+    }
+
+    struct MixedPartials {
+        float fxy, fxz, fyz, fxyz;
+    };
+    // Tricubic's mixed partials by central differences of the exact gradient, with a step of a
+    // quarter of the side of the first (coarsest) cell that uses the corner: a tiny step
+    // straddles gradient kinks and gives huge values in cells never tested (DESIGN.md).
+    MixedPartials mixed_partials(const glm::dvec3& p, int level) {
+        const double delta = 0.25 * adf_.root_size / double(1 << level);
+        std::vector<glm::dvec3> points;
+        for (int a = 0; a < 3; ++a)
+            for (int s : {1, -1}) {
+                glm::dvec3 q = p;
+                q[a] += s * delta;
+                points.push_back(q);
+            }
+        for (int sy : {1, -1})
+            for (int sz : {1, -1}) points.push_back(p + glm::dvec3(0.0, sy * delta, sz * delta));
+        std::vector<DistanceSample> g(points.size());
+        for (std::size_t i = 0; i < points.size(); ++i) g[i] = oracle_.query(points[i]);
+        queries_ += points.size();
+        // g[0], g[1]: +-x; g[2], g[3]: +-y; g[4], g[5]: +-z; g[6..9]: (+y+z, +y-z, -y+z, -y-z)
+        const double inv = 1.0 / (2.0 * delta);
+        const double fxy = 0.5 * ((g[2].gradient.x - g[3].gradient.x) + (g[0].gradient.y - g[1].gradient.y)) * inv;
+        const double fxz = 0.5 * ((g[4].gradient.x - g[5].gradient.x) + (g[0].gradient.z - g[1].gradient.z)) * inv;
+        const double fyz = 0.5 * ((g[4].gradient.y - g[5].gradient.y) + (g[2].gradient.z - g[3].gradient.z)) * inv;
+        const double fxyz = (g[6].gradient.x - g[7].gradient.x - g[8].gradient.x + g[9].gradient.x) * inv * inv;
+        // In root units the second derivatives scale by the root side (adf.h).
+        const double r = adf_.root_size;
+        return {float(fxy * r), float(fxz * r), float(fyz * r), float(fxyz * r * r)};
+    }
+
+    CellSamples gather(const std::uint32_t* corner) const {
+        CellSamples cell;
+        const std::uint32_t n = values_per_corner(adf_.mode);
+        for (int c = 0; c < 8; ++c) {
+            const float* v = &adf_.corner_values[std::size_t(corner[c]) * n];
+            cell.f[c] = v[0];
+            if (n >= 4) cell.g[c] = glm::vec3(v[1], v[2], v[3]);
+            if (n >= 8) {
+                cell.fxy[c] = v[4];
+                cell.fxz[c] = v[5];
+                cell.fyz[c] = v[6];
+                cell.fxyz[c] = v[7];
+            }
+        }
+        return cell;
+    }
+
+    Status check_memory(std::size_t cells, int level) const {
+        // Per cell at most 8 corners and 27 test points enter the cache (about 64 bytes per
+        // entry with the hash table), plus node, leaf and corner storage.
+        const std::size_t per_cell = 35 * 64 + 4 + 32 + 8 * values_per_corner(adf_.mode) * 4;
+        const std::size_t estimate = cache_.size() * 64 + corners_.size() * 48 +
+                                     adf_.corner_values.size() * 4 + adf_.leaf_corners.size() * 4 +
+                                     cells * per_cell;
+        if (estimate <= memory_budget_) return success();
+        return Error{"the build would need about " + std::to_string(estimate >> 20) + " MiB at level " +
+                     std::to_string(level) + " (" + std::to_string(cells) + " cells), over the memory budget of " +
+                     std::to_string(memory_budget_ >> 20) +
+                     " MiB: lower --max-level, raise --max-error, use a surface ADF, or raise --max-memory"};
+    }
+
+    const DistanceOracle& oracle_;
+    BuildParams params_;
+    std::vector<glm::ivec3> test_points_;
+    Adf adf_;
+    int grid_levels_ = 0;
+    double grid_scale_ = 1.0;
+    std::size_t memory_budget_ = 0;
+    std::size_t queries_ = 0;
+    std::unordered_map<Key, Exact> cache_;
+    std::unordered_map<Key, std::uint32_t> corners_;
+};
+
+}  // namespace
+
+Status validate(const BuildParams& params) {
+    if (params.mode != Mode::trilinear && params.mode != Mode::pseudo_tricubic && params.mode != Mode::tricubic)
+        return Error{"unknown reconstruction mode"};
+    if (params.max_level < kMinLevel || params.max_level > kMaxLevel)
+        return Error{"max level " + std::to_string(params.max_level) + " is out of range: use " +
+                     std::to_string(kMinLevel) + ".." + std::to_string(kMaxLevel) + " (8 is a good start)"};
+    if (!std::isfinite(params.max_error) || !(params.max_error > 0.0) || params.max_error >= 1.0)
+        return Error{"max error must be a number in (0, 1), relative to the root cube's side (1e-3 is a good start)"};
+    return success();
+}
+
+Result<Adf> build_adf(const DistanceOracle& oracle, const BuildParams& params, BuildStats* stats) {
+    if (Status valid = validate(params); !valid) return valid.error();
+    Builder builder(oracle, params);
+    return builder.run(stats);
+}
+
+}  // namespace vkadf

@@ -1,0 +1,142 @@
+// The exact signed distance: Embree finds the closest triangle (rtcPointQuery, whose callback
+// computes the exact closest point in double), the sign comes from pseudonormals on closed
+// meshes and from the generalized winding number otherwise.
+#include <cmath>
+#include <limits>
+#include <memory>
+#include <optional>
+
+#include "distance/closest_point.h"
+#include "distance/embree_scene.h"
+#include "distance/winding_number.h"
+#include "util/parallel.h"
+#include "vkadf/distance.h"
+
+namespace vkadf {
+
+const char* to_string(SignMethod method) {
+    switch (method) {
+        case SignMethod::automatic: return "automatic";
+        case SignMethod::pseudonormal: return "pseudonormal";
+        case SignMethod::winding_number: return "winding_number";
+    }
+    return "unknown";
+}
+
+namespace {
+
+class EmbreeOracle final : public DistanceOracle {
+public:
+    EmbreeOracle(Mesh mesh, EmbreeScene scene, SignMethod method)
+        : mesh_(std::move(mesh)), scene_(std::move(scene)), method_(method) {
+        positions_.reserve(mesh_.positions.size());
+        for (const glm::vec3& p : mesh_.positions) positions_.emplace_back(p);
+        if (method_ == SignMethod::pseudonormal) pseudonormals_.emplace(mesh_);
+        else winding_.emplace(mesh_);
+    }
+
+    DistanceSample query(const glm::dvec3& p) const override {
+        Closest state{this, p};
+        RTCPointQuery query;
+        query.x = static_cast<float>(p.x);
+        query.y = static_cast<float>(p.y);
+        query.z = static_cast<float>(p.z);
+        query.time = 0.0f;
+        query.radius = std::numeric_limits<float>::infinity();
+        RTCPointQueryContext context;
+        rtcInitPointQueryContext(&context);
+        rtcPointQuery(scene_.scene(), &query, &context, &EmbreeOracle::visit, &state);
+
+        DistanceSample out;
+        out.closest = state.best.point;
+        const double distance = std::sqrt(state.best.distance2);
+        const glm::dvec3 away = p - state.best.point;
+        double sign = 1.0;
+        glm::dvec3 normal(0.0);  // outward direction used when p lies on the surface
+        if (pseudonormals_) {
+            normal = pseudonormals_->normal(state.triangle, state.best.feature, state.best.index);
+            sign = glm::dot(away, normal) < 0.0 ? -1.0 : 1.0;
+        } else {
+            sign = (*winding_)(p) >= 0.5 ? -1.0 : 1.0;
+        }
+        out.distance = sign * distance;
+        if (distance > 0.0) {
+            out.gradient = (sign / distance) * away;
+        } else {
+            if (!pseudonormals_) normal = face_normal(state.triangle);
+            out.gradient = normal;
+        }
+        return out;
+    }
+
+    void query_many(std::span<const glm::dvec3> points, std::span<DistanceSample> out) const override {
+        const std::size_t count = std::min(points.size(), out.size());
+        parallel_for(count, 256, [&](std::size_t begin, std::size_t end) {
+            for (std::size_t i = begin; i < end; ++i) out[i] = query(points[i]);
+        });
+    }
+
+    SignMethod sign_method() const override { return method_; }
+    const Mesh& mesh() const override { return mesh_; }
+
+private:
+    struct Closest {
+        const EmbreeOracle* self;
+        glm::dvec3 p;
+        TrianglePoint best{glm::dvec3(0.0), std::numeric_limits<double>::infinity(), Feature::face, 0};
+        std::uint32_t triangle = 0;
+    };
+
+    // Called by Embree for every triangle whose bounds meet the query sphere.
+    static bool visit(RTCPointQueryFunctionArguments* args) {
+        auto* state = static_cast<Closest*>(args->userPtr);
+        const EmbreeOracle& self = *state->self;
+        const glm::uvec3 t = self.mesh_.triangles[args->primID];
+        const TrianglePoint c = closest_point_on_triangle(state->p, self.positions_[t.x], self.positions_[t.y],
+                                                          self.positions_[t.z]);
+        if (c.distance2 >= state->best.distance2) return false;
+        state->best = c;
+        state->triangle = args->primID;
+        // Embree searches around the float-rounded point with a float radius: widen the radius
+        // by the rounding of both so no triangle closer in double is culled.
+        const double d = std::sqrt(c.distance2);
+        const double slack = 1e-6 * (d + std::abs(state->p.x) + std::abs(state->p.y) + std::abs(state->p.z));
+        args->query->radius = static_cast<float>(d + slack);
+        return true;
+    }
+
+    glm::dvec3 face_normal(std::uint32_t triangle) const {
+        const glm::uvec3 t = mesh_.triangles[triangle];
+        const glm::dvec3 n = glm::cross(positions_[t.y] - positions_[t.x], positions_[t.z] - positions_[t.x]);
+        const double length = glm::length(n);
+        return length > 0.0 ? n / length : glm::dvec3(0.0, 0.0, 1.0);  // any unit vector: no normal exists
+    }
+
+    Mesh mesh_;
+    std::vector<glm::dvec3> positions_;  // mesh_ positions in double for the exact distance
+    EmbreeScene scene_;
+    SignMethod method_;
+    std::optional<Pseudonormals> pseudonormals_;
+    std::optional<WindingNumber> winding_;
+};
+
+}  // namespace
+
+Result<std::unique_ptr<DistanceOracle>> DistanceOracle::create(const Mesh& mesh, SignMethod sign) {
+    auto scene = EmbreeScene::create(mesh, false, "distance oracle");
+    if (!scene) return scene.error();
+    const MeshTopology topology = analyze_topology(mesh);
+    if (sign == SignMethod::automatic) {
+        // Pseudonormals need every edge to have two faces with a defined normal.
+        sign = topology.closed() && topology.degenerate_triangles == 0 ? SignMethod::pseudonormal
+                                                                         : SignMethod::winding_number;
+    } else if (sign == SignMethod::pseudonormal && !topology.closed()) {
+        return Error{"distance oracle: pseudonormal signs need a closed mesh, but '" + mesh.source + "' has " +
+                     std::to_string(topology.boundary_edges) + " boundary and " +
+                     std::to_string(topology.nonmanifold_edges) +
+                     " non-manifold edges; use SignMethod::winding_number (or automatic)"};
+    }
+    return std::unique_ptr<DistanceOracle>(new EmbreeOracle(mesh, std::move(scene.value()), sign));
+}
+
+}  // namespace vkadf

@@ -1,0 +1,47 @@
+#include <algorithm>
+#include <cctype>
+
+#include "vkadf/adf.h"
+
+namespace vkadf {
+
+const char* to_string(Mode mode) {
+    switch (mode) {
+        case Mode::trilinear: return "trilinear";
+        case Mode::pseudo_tricubic: return "pseudo-tricubic";
+        case Mode::tricubic: return "tricubic";
+    }
+    return "unknown";
+}
+
+Result<Mode> parse_mode(const std::string& text) {
+    std::string t = text;
+    std::transform(t.begin(), t.end(), t.begin(), [](unsigned char c) { return std::tolower(c); });
+    std::replace(t.begin(), t.end(), '_', '-');
+    if (t == "trilinear") return Mode::trilinear;
+    if (t == "pseudo-tricubic" || t == "pseudo") return Mode::pseudo_tricubic;
+    if (t == "tricubic") return Mode::tricubic;
+    return Error{"unknown reconstruction '" + text +
+                 "': use trilinear, pseudo-tricubic or tricubic"};
+}
+
+std::uint32_t values_per_corner(Mode mode) {
+    switch (mode) {
+        case Mode::trilinear: return 1;
+        case Mode::pseudo_tricubic: return 4;
+        case Mode::tricubic: return 8;
+    }
+    return 0;
+}
+
+std::uint32_t bytes_per_corner(Mode mode) {
+    // fp16 texels: R16F (2 bytes), RGBA16F (8 bytes), two RGBA16F (16 bytes).
+    switch (mode) {
+        case Mode::trilinear: return 2;
+        case Mode::pseudo_tricubic: return 8;
+        case Mode::tricubic: return 16;
+    }
+    return 0;
+}
+
+}  // namespace vkadf

@@ -1,0 +1,145 @@
+#include "format/octree.h"
+
+#include <cmath>
+#include <string>
+#include <vector>
+
+#include "shaders/layout.h"
+#include "vkadf/reconstruct.h"
+
+namespace vkadf {
+
+namespace L = layout;
+
+std::size_t Adf::corner_count() const {
+    const std::uint32_t n = values_per_corner(mode);
+    return n ? corner_values.size() / n : 0;
+}
+
+static std::uint32_t texels_per_corner(Mode mode) { return mode == Mode::tricubic ? 2 : 1; }
+
+glm::uvec3 corner_image_extent(const Adf& adf) {
+    const std::uint64_t texels = std::max<std::uint64_t>(1, adf.corner_count() * texels_per_corner(adf.mode));
+    const std::uint64_t rows = (texels + L::IMAGE_WIDTH - 1) / L::IMAGE_WIDTH;
+    const std::uint64_t height = std::min<std::uint64_t>(rows, L::IMAGE_HEIGHT);
+    const std::uint64_t depth = (rows + L::IMAGE_HEIGHT - 1) / L::IMAGE_HEIGHT;
+    return glm::uvec3(L::IMAGE_WIDTH, std::uint32_t(height), std::uint32_t(depth));
+}
+
+std::size_t gpu_bytes(const Adf& adf) {
+    const glm::uvec3 e = corner_image_extent(adf);
+    const std::size_t texel_bytes = adf.mode == Mode::trilinear ? 2 : 8;
+    return adf.nodes.size() * 4 + adf.leaf_corners.size() * 4 +
+           std::size_t(e.x) * e.y * e.z * texel_bytes;
+}
+
+void root_cube(glm::vec3 bbox_min, glm::vec3 bbox_max, glm::dvec3& root_min, double& root_size) {
+    const glm::dvec3 lo(bbox_min), hi(bbox_max);
+    const glm::dvec3 extent = hi - lo;
+    root_size = 1.02 * std::max({extent.x, extent.y, extent.z});
+    if (!(root_size > 0.0)) root_size = 1.0;  // a degenerate mesh still gets a finite cube
+    root_min = 0.5 * (lo + hi) - glm::dvec3(0.5 * root_size);
+}
+
+Status validate(const Adf& adf) {
+    auto fail = [](const std::string& what) {
+        return Status(Error{"invalid ADF: " + what});
+    };
+    if (adf.mode != Mode::trilinear && adf.mode != Mode::pseudo_tricubic && adf.mode != Mode::tricubic)
+        return fail("unknown reconstruction mode");
+    if (adf.max_level < std::uint32_t(kMinLevel) || adf.max_level > std::uint32_t(kMaxLevel))
+        return fail("max level " + std::to_string(adf.max_level) + " is outside 1.." +
+                    std::to_string(kMaxLevel));
+    if (!std::isfinite(adf.root_size) || !(adf.root_size > 0.0) || !std::isfinite(adf.root_min.x) ||
+        !std::isfinite(adf.root_min.y) || !std::isfinite(adf.root_min.z))
+        return fail("root cube is not finite");
+    if (!std::isfinite(adf.max_error) || !(adf.max_error > 0.0)) return fail("max error is not positive");
+    for (int a = 0; a < 3; ++a)
+        if (!std::isfinite(adf.bbox_min[a]) || !std::isfinite(adf.bbox_max[a]))
+            return fail("bounding box is not finite");
+
+    const std::uint32_t per_corner = values_per_corner(adf.mode);
+    if (adf.corner_values.size() % per_corner != 0) return fail("corner values do not add up to whole corners");
+    const std::size_t corners = adf.corner_count();
+    if (corners == 0) return fail("no corner samples");
+    const std::uint64_t texels = std::uint64_t(corners) * texels_per_corner(adf.mode);
+    if (texels > std::uint64_t(L::IMAGE_WIDTH) * L::IMAGE_HEIGHT * L::IMAGE_MAX_DEPTH)
+        return fail("too many corner samples for one 3D image");
+    for (float v : adf.corner_values)
+        if (!std::isfinite(v) || std::fabs(v) > 65504.0f) return fail("a corner value is not finite");
+
+    if (adf.leaf_corners.size() % L::CORNERS_PER_LEAF != 0) return fail("leaf table is not 8 corners per leaf");
+    const std::size_t leaves = adf.leaf_count();
+    if (leaves > L::NODE_PAYLOAD_MASK) return fail("too many leaves");
+    for (std::uint32_t c : adf.leaf_corners)
+        if (c >= corners) return fail("a leaf refers to corner " + std::to_string(c) + " of " +
+                                      std::to_string(corners));
+
+    const std::size_t count = adf.nodes.size();
+    if (count == 0) return fail("no nodes");
+    if (count > L::NODE_PAYLOAD_MASK) return fail("too many nodes");
+    // Children strictly after their parent and every node but the root claimed by exactly one
+    // parent: the nodes form a tree, so no descent can loop. Depth is checked on the way.
+    std::vector<std::uint8_t> depth(count, 0xFF);
+    depth[0] = 0;
+    for (std::size_t i = 0; i < count; ++i) {
+        if (depth[i] == 0xFF) return fail("node " + std::to_string(i) + " has no parent");
+        const std::uint32_t word = adf.nodes[i];
+        const std::uint32_t type = word >> L::NODE_TYPE_SHIFT, payload = word & L::NODE_PAYLOAD_MASK;
+        if (type == L::NODE_INTERNAL) {
+            if (payload <= i || std::size_t(payload) + 8 > count)
+                return fail("node " + std::to_string(i) + " has children out of order or out of range");
+            if (depth[i] + 1u > adf.max_level)
+                return fail("the octree is deeper than its max level " + std::to_string(adf.max_level));
+            for (std::uint32_t c = 0; c < 8; ++c) {
+                if (depth[payload + c] != 0xFF) return fail("node " + std::to_string(payload + c) + " has two parents");
+                depth[payload + c] = std::uint8_t(depth[i] + 1);
+            }
+        } else if (type == L::NODE_LEAF_SURFACE || type == L::NODE_LEAF_EMPTY) {
+            if (payload >= leaves) return fail("node " + std::to_string(i) + " refers to a missing leaf");
+        } else {
+            return fail("node " + std::to_string(i) + " has an unknown type");
+        }
+    }
+    return success();
+}
+
+LeafLookup find_leaf(const Adf& adf, glm::vec3 local) {
+    constexpr std::uint32_t kBits = L::MAX_LEVEL;
+    local = glm::clamp(local, glm::vec3(0.0f), glm::vec3(1.0f));
+    const glm::uvec3 q = glm::min(glm::uvec3(local * float(1u << kBits)), glm::uvec3((1u << kBits) - 1));
+    LeafLookup r;
+    std::uint32_t index = 0;
+    for (std::uint32_t level = 0; level <= L::MAX_LEVEL; ++level) {
+        const std::uint32_t word = adf.nodes[index];
+        const std::uint32_t type = word >> L::NODE_TYPE_SHIFT;
+        if (type != L::NODE_INTERNAL || level == L::MAX_LEVEL) {
+            const float scale = float(1u << level);
+            const glm::uvec3 origin = q >> (kBits - level);
+            r.node = index;
+            r.type = type;
+            r.leaf = word & L::NODE_PAYLOAD_MASK;
+            r.level = int(level);
+            r.size = 1.0f / scale;
+            r.cell_min = glm::vec3(origin) / scale;
+            r.uvw = glm::clamp(local * scale - glm::vec3(origin), glm::vec3(0.0f), glm::vec3(1.0f));
+            return r;
+        }
+        const std::uint32_t shift = kBits - 1 - level;
+        const std::uint32_t child = ((q.x >> shift) & 1u) | (((q.y >> shift) & 1u) << 1) |
+                                    (((q.z >> shift) & 1u) << 2);
+        index = (word & L::NODE_PAYLOAD_MASK) + child;
+    }
+    return r;  // not reached: validate() bounds the depth
+}
+
+float sample(const Adf& adf, const glm::vec3& point, glm::vec3* gradient, int* level) {
+    const glm::vec3 local = (point - glm::vec3(adf.root_min)) / float(adf.root_size);
+    const LeafLookup cell = find_leaf(adf, local);
+    const Reconstruction r = reconstruct(adf.mode, cell_samples(adf, cell.leaf), cell.uvw, cell.size);
+    if (gradient) *gradient = r.gradient;
+    if (level) *level = cell.level;
+    return r.value * float(adf.root_size);
+}
+
+}  // namespace vkadf

@@ -1,0 +1,105 @@
+// The C++ reference reconstruction. Every scheme is the same 7 one-dimensional steps
+// (4 along x, 2 along y, 1 along z, DESIGN.md section 2); they differ only in which steps are
+// cubic Hermite and which are linear. Values travel as duals (value, d/du, d/dv, d/dw): each
+// step is linear in its inputs, so the partials along earlier axes are the same step applied
+// to the inputs' partials, and the partial along this step's axis is the step's derivative.
+// That gives the analytic gradient of the reconstruction with no extra bookkeeping.
+#include "vkadf/reconstruct.h"
+
+#include "shaders/layout.h"
+
+namespace vkadf {
+namespace {
+
+using Dual = glm::vec4;  // x: value, y: d/du, z: d/dv, w: d/dw
+
+Dual constant(float value) { return Dual(value, 0.0f, 0.0f, 0.0f); }
+
+// Linear step along `axis`.
+Dual lerp_step(const Dual& a, const Dual& b, float s, int axis) {
+    Dual r = a + (b - a) * s;
+    r[1 + axis] = b.x - a.x;
+    return r;
+}
+
+// Cubic Hermite step along `axis`: p0, p1 values, m0, m1 tangents (h times the derivative).
+Dual hermite_step(const Dual& p0, const Dual& p1, const Dual& m0, const Dual& m1, float s,
+                  int axis) {
+    const float s2 = s * s, s3 = s2 * s;
+    const float h00 = 2.0f * s3 - 3.0f * s2 + 1.0f, h10 = s3 - 2.0f * s2 + s;
+    const float h01 = -2.0f * s3 + 3.0f * s2, h11 = s3 - s2;
+    Dual r = h00 * p0 + h10 * m0 + h01 * p1 + h11 * m1;
+    const float d00 = 6.0f * s2 - 6.0f * s, d10 = 3.0f * s2 - 4.0f * s + 1.0f;
+    const float d01 = -6.0f * s2 + 6.0f * s, d11 = 3.0f * s2 - 2.0f * s;
+    r[1 + axis] = d00 * p0.x + d10 * m0.x + d01 * p1.x + d11 * m1.x;
+    return r;
+}
+
+}  // namespace
+
+Reconstruction reconstruct(Mode mode, const CellSamples& c, const glm::vec3& uvw, float h) {
+    const float u = uvw.x, v = uvw.y, w = uvw.z;
+    Dual F_x[2][2], Gy_x[2][2], Gz_x[2][2], Gyz_x[2][2];
+
+    // Steps 1-4: along x, one per x-edge (j, k).
+    for (int k = 0; k < 2; ++k) {
+        for (int j = 0; j < 2; ++j) {
+            const int a = 2 * j + 4 * k, b = a + 1;  // corners (0,j,k) and (1,j,k)
+            if (mode == Mode::trilinear) {
+                F_x[j][k] = lerp_step(constant(c.f[a]), constant(c.f[b]), u, 0);
+                continue;
+            }
+            F_x[j][k] = hermite_step(constant(c.f[a]), constant(c.f[b]), constant(h * c.g[a].x),
+                                     constant(h * c.g[b].x), u, 0);
+            if (mode == Mode::pseudo_tricubic) {
+                Gy_x[j][k] = lerp_step(constant(c.g[a].y), constant(c.g[b].y), u, 0);
+                Gz_x[j][k] = lerp_step(constant(c.g[a].z), constant(c.g[b].z), u, 0);
+            } else {
+                Gy_x[j][k] = hermite_step(constant(c.g[a].y), constant(c.g[b].y),
+                                          constant(h * c.fxy[a]), constant(h * c.fxy[b]), u, 0);
+                Gz_x[j][k] = hermite_step(constant(c.g[a].z), constant(c.g[b].z),
+                                          constant(h * c.fxz[a]), constant(h * c.fxz[b]), u, 0);
+                Gyz_x[j][k] = hermite_step(constant(c.fyz[a]), constant(c.fyz[b]),
+                                           constant(h * c.fxyz[a]), constant(h * c.fxyz[b]), u, 0);
+            }
+        }
+    }
+
+    // Steps 5-6: along y, one per k.
+    Dual F_y[2], Gz_y[2];
+    for (int k = 0; k < 2; ++k) {
+        if (mode == Mode::trilinear) {
+            F_y[k] = lerp_step(F_x[0][k], F_x[1][k], v, 1);
+            continue;
+        }
+        F_y[k] = hermite_step(F_x[0][k], F_x[1][k], h * Gy_x[0][k], h * Gy_x[1][k], v, 1);
+        Gz_y[k] = mode == Mode::pseudo_tricubic
+                      ? lerp_step(Gz_x[0][k], Gz_x[1][k], v, 1)
+                      : hermite_step(Gz_x[0][k], Gz_x[1][k], h * Gyz_x[0][k], h * Gyz_x[1][k], v, 1);
+    }
+
+    // Step 7: along z.
+    const Dual F = mode == Mode::trilinear
+                       ? lerp_step(F_y[0], F_y[1], w, 2)
+                       : hermite_step(F_y[0], F_y[1], h * Gz_y[0], h * Gz_y[1], w, 2);
+    return {F.x, glm::vec3(F.y, F.z, F.w) / h};
+}
+
+CellSamples cell_samples(const Adf& adf, std::uint32_t leaf) {
+    CellSamples cell;
+    const std::uint32_t n = values_per_corner(adf.mode);
+    for (int c = 0; c < 8; ++c) {
+        const float* v = &adf.corner_values[std::size_t(adf.leaf_corners[8 * leaf + c]) * n];
+        cell.f[c] = v[0];
+        if (n >= 4) cell.g[c] = glm::vec3(v[1], v[2], v[3]);
+        if (n >= 8) {
+            cell.fxy[c] = v[4];
+            cell.fxz[c] = v[5];
+            cell.fyz[c] = v[6];
+            cell.fxyz[c] = v[7];
+        }
+    }
+    return cell;
+}
+
+}  // namespace vkadf

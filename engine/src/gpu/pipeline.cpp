@@ -1,0 +1,88 @@
+#include "gpu/pipeline.h"
+
+#include "gpu/resources.h"
+#include "shaders/layout.h"
+
+namespace vkadf {
+
+Result<ComputePipeline> create_compute_pipeline(Context& context, const std::uint32_t* spirv,
+                                                std::size_t spirv_bytes,
+                                                const std::vector<VkDescriptorType>& bindings,
+                                                std::uint32_t push_constant_bytes) {
+    VkDevice device = context.device();
+    ComputePipeline p;
+    auto fail = [&](Status s) -> Result<ComputePipeline> {
+        destroy_compute_pipeline(context, p);
+        return s.error();
+    };
+
+    std::vector<VkDescriptorSetLayoutBinding> layout_bindings;
+    for (std::uint32_t i = 0; i < bindings.size(); ++i)
+        layout_bindings.push_back({i, bindings[i], 1, VK_SHADER_STAGE_COMPUTE_BIT, nullptr});
+    VkDescriptorSetLayoutCreateInfo set_info{};
+    set_info.sType = VK_STRUCTURE_TYPE_DESCRIPTOR_SET_LAYOUT_CREATE_INFO;
+    set_info.bindingCount = std::uint32_t(layout_bindings.size());
+    set_info.pBindings = layout_bindings.data();
+    if (Status s = vk_check(vkCreateDescriptorSetLayout(device, &set_info, context.allocator(), &p.set_layout),
+                            "vkCreateDescriptorSetLayout");
+        !s)
+        return fail(s);
+
+    VkPushConstantRange range{VK_SHADER_STAGE_COMPUTE_BIT, 0, push_constant_bytes};
+    VkPipelineLayoutCreateInfo layout_info{};
+    layout_info.sType = VK_STRUCTURE_TYPE_PIPELINE_LAYOUT_CREATE_INFO;
+    layout_info.setLayoutCount = 1;
+    layout_info.pSetLayouts = &p.set_layout;
+    layout_info.pushConstantRangeCount = 1;
+    layout_info.pPushConstantRanges = &range;
+    if (Status s = vk_check(vkCreatePipelineLayout(device, &layout_info, context.allocator(), &p.layout),
+                            "vkCreatePipelineLayout");
+        !s)
+        return fail(s);
+
+    VkShaderModuleCreateInfo module_info{};
+    module_info.sType = VK_STRUCTURE_TYPE_SHADER_MODULE_CREATE_INFO;
+    module_info.codeSize = spirv_bytes;
+    module_info.pCode = spirv;
+    VkShaderModule module = VK_NULL_HANDLE;
+    if (Status s = vk_check(vkCreateShaderModule(device, &module_info, context.allocator(), &module),
+                            "vkCreateShaderModule");
+        !s)
+        return fail(s);
+
+    for (std::uint32_t mode = 0; mode < layout::MODE_COUNT; ++mode) {
+        VkSpecializationMapEntry entry{layout::SPEC_MODE, 0, sizeof(std::uint32_t)};
+        VkSpecializationInfo spec{1, &entry, sizeof(mode), &mode};
+        VkComputePipelineCreateInfo info{};
+        info.sType = VK_STRUCTURE_TYPE_COMPUTE_PIPELINE_CREATE_INFO;
+        info.stage.sType = VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO;
+        info.stage.stage = VK_SHADER_STAGE_COMPUTE_BIT;
+        info.stage.module = module;
+        info.stage.pName = "main";
+        info.stage.pSpecializationInfo = &spec;
+        info.layout = p.layout;
+        Status s = vk_check(vkCreateComputePipelines(device, context.pipeline_cache(), 1, &info,
+                                                     context.allocator(), &p.pipelines[mode]),
+                            "vkCreateComputePipelines");
+        if (!s) {
+            vkDestroyShaderModule(device, module, context.allocator());
+            return fail(s);
+        }
+    }
+    vkDestroyShaderModule(device, module, context.allocator());
+    return p;
+}
+
+void destroy_compute_pipeline(Context& context, ComputePipeline& p) {
+    VkDevice device = context.device();
+    for (VkPipeline& pipeline : p.pipelines) {
+        if (pipeline) vkDestroyPipeline(device, pipeline, context.allocator());
+        pipeline = VK_NULL_HANDLE;
+    }
+    if (p.layout) vkDestroyPipelineLayout(device, p.layout, context.allocator());
+    if (p.set_layout) vkDestroyDescriptorSetLayout(device, p.set_layout, context.allocator());
+    p.layout = VK_NULL_HANDLE;
+    p.set_layout = VK_NULL_HANDLE;
+}
+
+}  // namespace vkadf

@@ -1,0 +1,96 @@
+// The frame metrics of bench/CONVENTIONS.md: hit/miss disagreement over all pixels, and over
+// pixels where both frames hit, the depth error relative to the bbox diagonal and the angle
+// between normals.
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "vkadf/image.h"
+
+namespace vkadf {
+
+namespace {
+
+// +inf marks a miss; NaN (a broken renderer) is counted as a miss too, so that it shows up
+// as disagreement instead of poisoning the depth statistics.
+bool is_hit(float t) { return t < std::numeric_limits<float>::infinity(); }
+
+// The p-quantile with linear interpolation between order statistics (numpy's default), so
+// the median of an even count is the mean of the two middle values. Reorders `v`.
+double quantile(std::vector<double>& v, double p) {
+    const double position = p * double(v.size() - 1);
+    const std::size_t lo = std::size_t(std::floor(position));
+    const std::size_t hi = std::min(lo + 1, v.size() - 1);
+    std::nth_element(v.begin(), v.begin() + lo, v.end());
+    const double a = v[lo];
+    if (hi == lo) return a;
+    // After nth_element everything past lo is >= v[lo]; the next order statistic is its min.
+    const double b = *std::min_element(v.begin() + lo + 1, v.end());
+    return a + (position - double(lo)) * (b - a);
+}
+
+// Angle in degrees; atan2 of |cross| and dot stays accurate for tiny angles, where acos of a
+// dot product rounds to zero below ~0.03 degrees in float.
+double angle_degrees(const glm::vec3& a, const glm::vec3& b) {
+    const glm::dvec3 u(a), v(b);
+    const double la = glm::length(u), lb = glm::length(v);
+    // A hit without a usable normal is a renderer bug: count it as the worst case.
+    if (!(la > 0.0) || !(lb > 0.0) || !std::isfinite(la) || !std::isfinite(lb)) return 180.0;
+    return glm::degrees(std::atan2(glm::length(glm::cross(u, v)), glm::dot(u, v)));
+}
+
+}  // namespace
+
+Result<FrameComparison> compare_frames(const Frame& result, const Frame& reference, double diag) {
+    if (result.width != reference.width || result.height != reference.height)
+        return Error{"cannot compare frames of different sizes: " + std::to_string(result.width) +
+                     "x" + std::to_string(result.height) + " against a reference of " +
+                     std::to_string(reference.width) + "x" + std::to_string(reference.height)};
+    if (result.width <= 0 || result.height <= 0)
+        return Error{"cannot compare empty frames (" + std::to_string(result.width) + "x" +
+                     std::to_string(result.height) + ")"};
+    if (!(diag > 0.0) || !std::isfinite(diag))
+        return Error{"cannot compare frames: the bbox diagonal " + std::to_string(diag) +
+                     " must be a positive number"};
+    const std::size_t pixels = std::size_t(result.width) * std::size_t(result.height);
+    if (result.depth.size() != pixels)
+        return Error{"cannot compare frames: the result has " +
+                     std::to_string(result.depth.size()) + " depth values for " +
+                     std::to_string(pixels) + " pixels (render it with depth output)"};
+    if (reference.depth.size() != pixels)
+        return Error{"cannot compare frames: the reference has " +
+                     std::to_string(reference.depth.size()) + " depth values for " +
+                     std::to_string(pixels) + " pixels"};
+    const bool normals = result.normal.size() == pixels && reference.normal.size() == pixels;
+
+    std::size_t disagree = 0;
+    std::vector<double> depth_error, angle;
+    for (std::size_t p = 0; p < pixels; ++p) {
+        const bool a = is_hit(result.depth[p]), b = is_hit(reference.depth[p]);
+        if (a != b) ++disagree;
+        if (!a || !b) continue;
+        depth_error.push_back(std::abs(double(result.depth[p]) - double(reference.depth[p])) / diag);
+        if (normals) angle.push_back(angle_degrees(result.normal[p], reference.normal[p]));
+    }
+
+    FrameComparison c;
+    c.hit_miss_disagreement = double(disagree) / double(pixels);
+    c.both_hit = depth_error.size();
+    // With nothing to measure, say so with NaN rather than a perfect-looking 0.
+    const double none = std::numeric_limits<double>::quiet_NaN();
+    c.depth_error_median = c.depth_error_p99 = none;
+    c.normal_angle_mean = c.normal_angle_p99 = none;
+    if (!depth_error.empty()) {
+        c.depth_error_median = quantile(depth_error, 0.5);
+        c.depth_error_p99 = quantile(depth_error, 0.99);
+    }
+    if (!angle.empty()) {
+        double sum = 0.0;
+        for (double x : angle) sum += x;
+        c.normal_angle_mean = sum / double(angle.size());
+        c.normal_angle_p99 = quantile(angle, 0.99);
+    }
+    return c;
+}
+
+}  // namespace vkadf

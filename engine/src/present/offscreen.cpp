@@ -1,0 +1,143 @@
+// Offscreen rendering: the tracer into images owned here, timed with GPU timestamps, read back
+// into a Frame for files, comparisons and benchmarks.
+#include <chrono>
+#include <cstring>
+
+#include "gpu/resources.h"
+#include "vkadf/tracer.h"
+
+namespace vkadf {
+
+struct OffscreenRenderer::Impl {
+    Context* context = nullptr;
+    Tracer* tracer = nullptr;
+    std::uint32_t width = 0, height = 0;
+    GpuImage colour, depth, normal, stats;
+    VkQueryPool queries = VK_NULL_HANDLE;
+    TraceBinding binding;
+    VkBuffer bound_nodes = VK_NULL_HANDLE;  // the ADF `binding` was made for
+
+    ~Impl() {
+        if (!context) return;
+        if (binding.set) tracer->unbind(binding);
+        for (GpuImage* image : {&colour, &depth, &normal, &stats}) destroy_image(*context, *image);
+        if (queries) vkDestroyQueryPool(context->device(), queries, context->allocator());
+    }
+};
+
+OffscreenRenderer::OffscreenRenderer(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+OffscreenRenderer::~OffscreenRenderer() = default;
+
+Result<std::unique_ptr<OffscreenRenderer>> OffscreenRenderer::create(Context& context, Tracer& tracer,
+                                                                     std::uint32_t width, std::uint32_t height) {
+    if (width == 0 || height == 0 || width > kMaxImageSide || height > kMaxImageSide)
+        return Error{"image size " + std::to_string(width) + "x" + std::to_string(height) +
+                     " is out of range: each side must be 1.." + std::to_string(kMaxImageSide)};
+    auto impl = std::make_unique<Impl>();
+    impl->context = &context;
+    impl->tracer = &tracer;
+    impl->width = width;
+    impl->height = height;
+    const VkExtent3D extent{width, height, 1};
+    const VkImageUsageFlags usage = VK_IMAGE_USAGE_STORAGE_BIT | VK_IMAGE_USAGE_TRANSFER_SRC_BIT;
+    struct Target {
+        GpuImage* image;
+        VkFormat format;
+        const char* what;
+    };
+    for (const Target& t : {Target{&impl->colour, VK_FORMAT_R8G8B8A8_UNORM, "colour image"},
+                            Target{&impl->depth, VK_FORMAT_R32_SFLOAT, "depth image"},
+                            Target{&impl->normal, VK_FORMAT_R32G32B32A32_SFLOAT, "normal image"},
+                            Target{&impl->stats, VK_FORMAT_R32_UINT, "statistics image"}}) {
+        auto image = create_image(context, VK_IMAGE_TYPE_2D, t.format, extent, usage, t.what);
+        if (!image) return image.error();
+        *t.image = image.value();
+    }
+    if (context.timestamp_valid_bits() > 0) {
+        VkQueryPoolCreateInfo info{};
+        info.sType = VK_STRUCTURE_TYPE_QUERY_POOL_CREATE_INFO;
+        info.queryType = VK_QUERY_TYPE_TIMESTAMP;
+        info.queryCount = 2;
+        if (Status s = vk_check(vkCreateQueryPool(context.device(), &info, context.allocator(), &impl->queries),
+                                "vkCreateQueryPool");
+            !s)
+            return s.error();
+    }
+    return std::unique_ptr<OffscreenRenderer>(new OffscreenRenderer(std::move(impl)));
+}
+
+Result<Frame> OffscreenRenderer::render(const GpuAdf& adf, const Camera& camera, const TraceOptions& options,
+                                        FrameTiming* timing, bool read_back) {
+    Impl& r = *impl_;
+    if (r.bound_nodes != adf.nodes.buffer || !r.binding.set) {
+        if (r.binding.set) r.tracer->unbind(r.binding);
+        auto binding = r.tracer->bind(adf, {r.colour.view, r.depth.view, r.normal.view, r.stats.view, r.width, r.height});
+        if (!binding) return binding.error();
+        r.binding = binding.value();
+        r.bound_nodes = adf.nodes.buffer;
+    }
+
+    Status recorded = success();
+    const auto start = std::chrono::steady_clock::now();
+    Status submitted = r.context->submit_and_wait([&](VkCommandBuffer cmd) {
+        // Every pixel is rewritten, so earlier contents are discarded; the source stages
+        // order this frame after the previous frame's dispatch and read-back.
+        const ImageUse before{VK_IMAGE_LAYOUT_UNDEFINED,
+                              VK_PIPELINE_STAGE_TRANSFER_BIT | VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, 0};
+        for (GpuImage* image : {&r.colour, &r.depth, &r.normal, &r.stats})
+            image_barrier(cmd, image->image, before, kImageComputeStorageWrite);
+        if (r.queries) {
+            vkCmdResetQueryPool(cmd, r.queries, 0, 2);
+            vkCmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, r.queries, 0);
+        }
+        recorded = r.tracer->record(cmd, r.binding, adf, camera, options);
+        if (r.queries) vkCmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_BOTTOM_OF_PIPE_BIT, r.queries, 1);
+    });
+    const auto end = std::chrono::steady_clock::now();
+    if (!recorded) return recorded.error();
+    if (!submitted) return submitted.error();
+
+    if (timing) {
+        timing->wall_ms = std::chrono::duration<double, std::milli>(end - start).count();
+        timing->gpu_ms = timing->wall_ms;
+        if (r.queries) {
+            std::uint64_t stamps[2] = {};
+            if (vkGetQueryPoolResults(r.context->device(), r.queries, 0, 2, sizeof(stamps), stamps,
+                                      sizeof(std::uint64_t), VK_QUERY_RESULT_64_BIT | VK_QUERY_RESULT_WAIT_BIT) ==
+                VK_SUCCESS) {
+                const std::uint32_t bits = r.context->timestamp_valid_bits();
+                const std::uint64_t mask = bits >= 64 ? ~0ull : ((1ull << bits) - 1);
+                const std::uint64_t ticks = (stamps[1] - stamps[0]) & mask;
+                timing->gpu_ms = double(ticks) * r.context->properties().limits.timestampPeriod * 1e-6;
+            }
+        }
+    }
+
+    Frame frame;
+    frame.width = int(r.width);
+    frame.height = int(r.height);
+    if (!read_back) return frame;
+    const std::size_t pixels = std::size_t(r.width) * r.height;
+    std::vector<std::uint8_t> bytes;
+    if (Status s = read_image_2d(*r.context, r.colour, VK_IMAGE_LAYOUT_GENERAL, bytes); !s) return s.error();
+    frame.colour = std::move(bytes);
+    if (options.depth) {
+        if (Status s = read_image_2d(*r.context, r.depth, VK_IMAGE_LAYOUT_GENERAL, bytes); !s) return s.error();
+        frame.depth.resize(pixels);
+        std::memcpy(frame.depth.data(), bytes.data(), pixels * sizeof(float));
+    }
+    if (options.normal) {
+        if (Status s = read_image_2d(*r.context, r.normal, VK_IMAGE_LAYOUT_GENERAL, bytes); !s) return s.error();
+        frame.normal.resize(pixels);
+        const float* n = reinterpret_cast<const float*>(bytes.data());
+        for (std::size_t i = 0; i < pixels; ++i) frame.normal[i] = glm::vec3(n[4 * i], n[4 * i + 1], n[4 * i + 2]);
+    }
+    if (options.stats) {
+        if (Status s = read_image_2d(*r.context, r.stats, VK_IMAGE_LAYOUT_GENERAL, bytes); !s) return s.error();
+        frame.stats.resize(pixels);
+        std::memcpy(frame.stats.data(), bytes.data(), pixels * sizeof(std::uint32_t));
+    }
+    return frame;
+}
+
+}  // namespace vkadf

@@ -1,0 +1,22 @@
+// Output files appear whole or not at all: written to a temporary name beside the target
+// and renamed over it only once complete (rename is atomic within a file system).
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "vkadf/result.h"
+
+namespace vkadf {
+
+// A temporary path in the same directory as `path` (so the rename cannot cross devices),
+// with the same extension (OpenImageIO picks the format from it).
+std::string temporary_path_for(const std::string& path);
+// Calls write(temp_path); on success renames temp_path to path, on failure removes it.
+Status write_atomically(const std::string& path,
+                        const std::function<Status(const std::string& temp_path)>& write);
+Status write_file_atomically(const std::string& path, const std::vector<std::uint8_t>& bytes);
+
+}  // namespace vkadf

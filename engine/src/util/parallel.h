@@ -1,0 +1,15 @@
+// A minimal parallel loop over [0, count) on all hardware threads. Work is handed out in
+// chunks through an atomic counter, so uneven items (cells near the surface) balance.
+#pragma once
+
+#include <cstddef>
+#include <functional>
+
+namespace vkadf {
+
+unsigned hardware_threads();
+// body(begin, end) is called on disjoint ranges covering [0, count); returns when all ran.
+void parallel_for(std::size_t count, std::size_t chunk,
+                  const std::function<void(std::size_t, std::size_t)>& body);
+
+}  // namespace vkadf

@@ -1,0 +1,1 @@
+# samples: the viewer and the embedding sample live here (issue 5)

@@ -1,0 +1,25 @@
+#version 450
+#extension GL_GOOGLE_include_directive : require
+// Evaluates the GPU reconstruction at a list of world points, exactly as the tracer does
+// (same descent, same cell loading, same 7 steps), so tests can hold it against the C++
+// reference.
+#include "reconstruct.glsl"
+
+layout(local_size_x = PROBE_WORKGROUP) in;
+
+layout(push_constant) uniform Push { ProbeParams params; };
+
+layout(std430, set = 0, binding = BINDING_PROBE_POINTS) readonly buffer Points { vec4 points[]; };
+layout(std430, set = 0, binding = BINDING_PROBE_RESULTS) writeonly buffer Results { vec4 results[]; };
+layout(std430, set = 0, binding = BINDING_PROBE_NODES) writeonly buffer LeafNodes { uint leaf_nodes[]; };
+
+void main() {
+    uint i = gl_GlobalInvocationID.x;
+    if (i >= params.count.x) return;
+    float root_size = params.root.w;
+    vec3 local = (points[i].xyz - params.root.xyz) / root_size;
+    Leaf leaf;
+    vec4 f = sample_field(local, leaf);
+    results[i] = vec4(f.x * root_size, f.yzw);
+    leaf_nodes[i] = leaf.node;
+}

@@ -1,0 +1,129 @@
+#version 450
+#extension GL_GOOGLE_include_directive : require
+// Sphere tracing of an ADF: one invocation per pixel. Rays follow bench/CONVENTIONS.md. The
+// walk goes cell by cell: find the leaf at the ray's point, skip it whole if it is empty,
+// otherwise load its 8 corners once and sphere-trace inside it until the ray leaves the cell
+// or hits. A hit is refined by Newton steps on the reconstruction and shaded with its
+// analytic gradient. Every loop is bounded, whatever the data.
+#include "reconstruct.glsl"
+#include "shading.glsl"
+
+layout(local_size_x = TRACE_WORKGROUP_X, local_size_y = TRACE_WORKGROUP_Y) in;
+
+layout(push_constant) uniform Push { TraceParams params; };
+
+layout(set = 0, binding = BINDING_COLOUR, rgba8) uniform writeonly image2D colour_image;
+layout(set = 0, binding = BINDING_DEPTH, r32f) uniform writeonly image2D depth_image;
+layout(set = 0, binding = BINDING_NORMAL, rgba32f) uniform writeonly image2D normal_image;
+layout(set = 0, binding = BINDING_STATS, r32ui) uniform writeonly uimage2D stats_image;
+
+struct Hit {
+    bool hit;
+    float t;        // root units along the unit direction
+    vec3 normal;    // unit, world
+    uint level;
+    uint steps;
+    uint cells;
+};
+
+// Newton steps on g(t) = F(o + t d) for the final hit, kept within [t_lo, t_hi].
+float refine(vec3 o, vec3 d, float t, float t_lo, float t_hi) {
+    for (int i = 0; i < 3; ++i) {
+        Leaf leaf;
+        vec4 f = sample_field(o + t * d, leaf);
+        float slope = dot(f.yzw, d);
+        if (abs(slope) < 1e-3) break;
+        t = clamp(t - f.x / slope, t_lo, t_hi);
+    }
+    return t;
+}
+
+Hit trace(vec3 o, vec3 d) {
+    Hit h;
+    h.hit = false;
+    h.t = 0.0;
+    h.normal = vec3(0.0);
+    h.level = 0u;
+    h.steps = 0u;
+    h.cells = 0u;
+
+    // The root cube is [0,1]^3 in root units. 1/d may be infinite: the slab test copes.
+    vec3 inv = 1.0 / d;
+    vec3 ta = (vec3(0.0) - o) * inv, tb = (vec3(1.0) - o) * inv;
+    vec3 tn = min(ta, tb), tf = max(ta, tb);
+    float t = max(max(tn.x, tn.y), max(tn.z, 0.0));
+    float t_leave = min(min(tf.x, tf.y), tf.z);
+    if (t >= t_leave) return h;
+
+    const float eps = params.right.w;
+    const float step_scale = params.up.w;
+    const uint max_steps = params.size.z;
+    const float nudge = 1e-6;  // past a cell face, so the next lookup lands in the next cell
+    float t_prev = t;
+
+    for (uint iteration = 0u; iteration < 4u * max_steps && h.steps < max_steps; ++iteration) {
+        if (t > t_leave) break;
+        Leaf leaf = find_leaf(o + t * d);
+        h.cells++;
+        vec3 cell_min = leaf.origin * leaf.size;
+        vec3 ca = (cell_min - o) * inv, cb = (cell_min + vec3(leaf.size) - o) * inv;
+        vec3 cf = max(ca, cb);
+        float t_exit = min(min(cf.x, cf.y), cf.z);
+        if (leaf.type == NODE_LEAF_SURFACE) {
+            Cell cell = load_cell(leaf.leaf);
+            while (h.steps < max_steps) {
+                vec4 f = reconstruct(cell, cell_uvw(leaf, o + t * d), leaf.size);
+                h.steps++;
+                if (f.x < eps) {
+                    h.hit = true;
+                    h.t = refine(o, d, t, t_prev, t + eps);
+                    Leaf at;
+                    vec4 g = sample_field(o + h.t * d, at);
+                    h.normal = normalize(g.yzw);
+                    h.level = at.level;
+                    return h;
+                }
+                t_prev = t;
+                t += f.x * step_scale;
+                if (t >= t_exit) break;
+            }
+        }
+        t = max(t, t_exit) + nudge;
+    }
+    return h;
+}
+
+void main() {
+    uvec2 pixel = gl_GlobalInvocationID.xy;
+    uint width = params.size.x, height = params.size.y;
+    if (pixel.x >= width || pixel.y >= height) return;
+
+    float s = params.eye.w, aspect = params.forward.w;
+    float x = (2.0 * (float(pixel.x) + 0.5) / float(width) - 1.0) * s * aspect;
+    float y = (1.0 - 2.0 * (float(pixel.y) + 0.5) / float(height)) * s;
+    vec3 dir = normalize(params.forward.xyz + x * params.right.xyz + y * params.up.xyz);
+    float root_size = params.root.w;
+    vec3 origin = (params.eye.xyz - params.root.xyz) / root_size;
+
+    Hit h = trace(origin, dir);
+
+    ivec2 p = ivec2(pixel);
+    uint view = params.size.w;
+    vec3 colour = background_colour();
+    if (h.hit) {
+        if (view == VIEW_NORMALS) colour = h.normal * 0.5 + 0.5;
+        else if (view == VIEW_LEVEL_HEATMAP) colour = heat(float(h.level) / float(max(params.options.y, 1u)));
+        else if (view == VIEW_STEPS_HEATMAP) colour = heat(float(h.steps) / float(max_steps_for_heat(params.size.z)));
+        else colour = shade(h.normal, dir);
+    } else if (view == VIEW_STEPS_HEATMAP) {
+        colour = heat(float(h.steps) / float(max_steps_for_heat(params.size.z))) * 0.5;
+    }
+    imageStore(colour_image, p, vec4(linear_to_srgb(colour), 1.0));
+    uint outputs = params.options.x;
+    if ((outputs & OUTPUT_DEPTH) != 0u)
+        imageStore(depth_image, p, vec4(h.hit ? h.t * root_size : uintBitsToFloat(0x7F800000u)));
+    if ((outputs & OUTPUT_NORMAL) != 0u)
+        imageStore(normal_image, p, h.hit ? vec4(h.normal, 1.0) : vec4(0.0));
+    if ((outputs & OUTPUT_STATS) != 0u)
+        imageStore(stats_image, p, uvec4(min(h.steps, 0xFFFFu) | (min(h.cells, 0xFFFFu) << STATS_CELLS_SHIFT)));
+}

@@ -1,0 +1,18 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+# One executable per tests/test_*.cpp; every TEST becomes its own CTest test.
+file(GLOB test_sources CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp")
+get_filename_component(shared_dir "${CMAKE_SOURCE_DIR}/../shared" ABSOLUTE)
+foreach(source ${test_sources})
+  get_filename_component(name "${source}" NAME_WE)
+  add_executable(${name} ${source} support.cpp)
+  target_link_libraries(${name} PRIVATE vkadf GTest::gtest GTest::gtest_main Threads::Threads)
+  target_include_directories(${name} PRIVATE ${CMAKE_SOURCE_DIR}/engine/src ${CMAKE_CURRENT_SOURCE_DIR})
+  target_compile_definitions(${name} PRIVATE
+    VKADF_SHARED_DIR="${shared_dir}"
+    VKADF_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
+    VKADF_CLI="$<TARGET_FILE:vkadf_cli>")
+  add_dependencies(${name} vkadf_cli)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+endforeach()

@@ -1,0 +1,594 @@
+// The Vulkan context (own and borrowed mode), the resource helpers and upload_adf, all under
+// the validation layer with synchronization validation: every test ends with no message.
+#include <algorithm>
+#include <cstdlib>
+#include <cstring>
+#include <mutex>
+#include <random>
+#include <string>
+#include <unordered_map>
+#include <vector>
+
+#include <glm/gtc/packing.hpp>
+#include <gtest/gtest.h>
+
+#include "gpu/resources.h"
+#include "shaders/layout.h"
+#include "support.h"
+#include "vkadf/adf.h"
+#include "vkadf/gpu.h"
+
+namespace vkadf {
+namespace {
+
+using test::expect_validation_clean;
+using test::validated_context;
+
+// ---- A host allocator that counts, and can be told to fail ----------------------------------
+// Lets the tests see that vkadf passes the context's allocator to every create/destroy, that
+// everything it allocated is freed again, that an invalid ADF creates nothing at all, and
+// what happens when an allocation fails half-way.
+struct CountingAllocator {
+    std::mutex mutex;
+    std::unordered_map<void*, std::size_t> live;  // pointer -> size
+    std::size_t calls = 0;                        // allocations (and reallocations) so far
+    long fail_after = -1;                         // >= 0: fail once this many more succeeded
+
+    VkAllocationCallbacks callbacks() {
+        VkAllocationCallbacks cb{};
+        cb.pUserData = this;
+        cb.pfnAllocation = [](void* user, std::size_t size, std::size_t alignment,
+                              VkSystemAllocationScope) -> void* {
+            return static_cast<CountingAllocator*>(user)->allocate(size, alignment);
+        };
+        cb.pfnReallocation = [](void* user, void* original, std::size_t size,
+                                std::size_t alignment, VkSystemAllocationScope) -> void* {
+            auto* self = static_cast<CountingAllocator*>(user);
+            if (original == nullptr) return self->allocate(size, alignment);
+            if (size == 0) {
+                self->release(original);
+                return nullptr;
+            }
+            void* fresh = self->allocate(size, alignment);
+            if (fresh == nullptr) return nullptr;  // the original stays valid
+            std::size_t old_size;
+            {
+                std::lock_guard<std::mutex> lock(self->mutex);
+                old_size = self->live.at(original);
+            }
+            std::memcpy(fresh, original, std::min(old_size, size));
+            self->release(original);
+            return fresh;
+        };
+        cb.pfnFree = [](void* user, void* memory) {
+            if (memory) static_cast<CountingAllocator*>(user)->release(memory);
+        };
+        return cb;
+    }
+
+    void* allocate(std::size_t size, std::size_t alignment) {
+        std::lock_guard<std::mutex> lock(mutex);
+        ++calls;
+        if (fail_after == 0) {
+            fail_after = -1;
+            return nullptr;
+        }
+        if (fail_after > 0) --fail_after;
+        alignment = std::max<std::size_t>(alignment, sizeof(void*));
+        void* memory = std::aligned_alloc(alignment, (size + alignment - 1) / alignment * alignment);
+        if (memory) live[memory] = size;
+        return memory;
+    }
+    void release(void* memory) {
+        std::lock_guard<std::mutex> lock(mutex);
+        live.erase(memory);
+        std::free(memory);
+    }
+    std::size_t live_count() {
+        std::lock_guard<std::mutex> lock(mutex);
+        return live.size();
+    }
+    std::size_t call_count() {
+        std::lock_guard<std::mutex> lock(mutex);
+        return calls;
+    }
+};
+
+// ---- A tiny hand-made ADF: the root alone, one leaf with 8 corners ---------------------------
+// Values are multiples of 1/8 in [-4, 4): exact in fp16, all different.
+Adf root_only_adf(Mode mode) {
+    Adf adf;
+    adf.mode = mode;
+    adf.max_level = 1;
+    adf.max_error = 1e-3;
+    adf.root_min = glm::dvec3(0.0);
+    adf.root_size = 1.0;
+    adf.bbox_min = glm::vec3(0.1f);
+    adf.bbox_max = glm::vec3(0.9f);
+    adf.nodes = {(layout::NODE_LEAF_SURFACE << layout::NODE_TYPE_SHIFT) | 0u};
+    adf.leaf_corners = {0, 1, 2, 3, 4, 5, 6, 7};
+    const std::uint32_t n = 8 * values_per_corner(mode);
+    for (std::uint32_t i = 0; i < n; ++i) adf.corner_values.push_back(-4.0f + 0.125f * float(i));
+    return adf;
+}
+
+std::uint32_t texels_per_corner(Mode mode) { return mode == Mode::tricubic ? 2u : 1u; }
+std::uint32_t channels(Mode mode) { return mode == Mode::trilinear ? 1u : 4u; }
+
+template <typename T>
+std::vector<T> as(const std::vector<std::uint8_t>& bytes) {
+    std::vector<T> out(bytes.size() / sizeof(T));
+    std::memcpy(out.data(), bytes.data(), out.size() * sizeof(T));
+    return out;
+}
+
+// ---- Context ----------------------------------------------------------------------------------
+
+TEST(Context, OwnModeCreatesAWorkingValidatedDevice) {
+    auto context = validated_context();
+    ASSERT_TRUE(context);
+    EXPECT_TRUE(context->owns_device());
+    EXPECT_NE(context->instance(), VK_NULL_HANDLE);
+    EXPECT_NE(context->device(), VK_NULL_HANDLE);
+    EXPECT_NE(context->queue(), VK_NULL_HANDLE);
+    EXPECT_FALSE(context->device_name().empty());
+    EXPECT_GE(context->properties().apiVersion, VK_API_VERSION_1_2);
+
+    std::uint32_t count = 0;
+    vkGetPhysicalDeviceQueueFamilyProperties(context->physical_device(), &count, nullptr);
+    std::vector<VkQueueFamilyProperties> families(count);
+    vkGetPhysicalDeviceQueueFamilyProperties(context->physical_device(), &count, families.data());
+    ASSERT_LT(context->queue_family(), count);
+    EXPECT_TRUE(families[context->queue_family()].queueFlags & VK_QUEUE_COMPUTE_BIT);
+    EXPECT_EQ(context->timestamp_valid_bits(), families[context->queue_family()].timestampValidBits);
+    EXPECT_GT(context->timestamp_valid_bits(), 0u);  // lavapipe and every desktop GPU
+
+    // submit_and_wait runs what it is given, and can be used again and again.
+    for (int i = 0; i < 3; ++i) {
+        bool recorded = false;
+        auto done = context->submit_and_wait([&](VkCommandBuffer cmd) { recorded = cmd != nullptr; });
+        ASSERT_TRUE(done) << done.message();
+        EXPECT_TRUE(recorded);
+    }
+    expect_validation_clean(*context);
+}
+
+TEST(Context, UnknownDeviceNameIsAClearError) {
+    ContextCreateInfo info;
+    info.validation = true;
+    info.device_name = "no-such-device-42";
+    auto context = Context::create(info);
+    ASSERT_FALSE(context);
+    EXPECT_NE(context.message().find("no-such-device-42"), std::string::npos) << context.message();
+    EXPECT_NE(context.message().find("devices:"), std::string::npos) << context.message();
+}
+
+TEST(Context, ValidationMessagesAreCountedAndForwarded) {
+    // Proves that expect_validation_clean is not vacuous: a deliberate error is caught.
+    std::vector<std::string> forwarded;
+    ContextCreateInfo info;
+    info.validation = true;
+    info.on_validation_message = [&](const std::string& m) { forwarded.push_back(m); };
+    auto context = Context::create(info);
+    ASSERT_TRUE(context) << context.message();
+    VkBufferCreateInfo bad{};
+    bad.sType = VK_STRUCTURE_TYPE_BUFFER_CREATE_INFO;
+    bad.size = 0;  // VUID-VkBufferCreateInfo-size-00912
+    bad.usage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT;
+    VkBuffer buffer = VK_NULL_HANDLE;
+    if (vkCreateBuffer((*context)->device(), &bad, nullptr, &buffer) == VK_SUCCESS && buffer)
+        vkDestroyBuffer((*context)->device(), buffer, nullptr);
+    ASSERT_GE((*context)->validation_message_count(), 1u);
+    ASSERT_EQ(forwarded.size(), (*context)->validation_message_count());
+    EXPECT_EQ(forwarded, (*context)->validation_messages());
+    EXPECT_NE(forwarded[0].find("00912"), std::string::npos) << forwarded[0];
+}
+
+TEST(Context, BorrowedModeNeedsEveryHandle) {
+    auto own = validated_context();
+    ASSERT_TRUE(own);
+    ContextCreateInfo info;
+    info.device = own->device();  // but no instance, physical device or queue
+    auto context = Context::create(info);
+    ASSERT_FALSE(context);
+    EXPECT_NE(context.message().find("missing: instance, physical_device, queue"), std::string::npos)
+        << context.message();
+    expect_validation_clean(*own);
+}
+
+// The host's own Vulkan set-up, in raw Vulkan, with its own validation messenger.
+struct HostVulkan {
+    VkInstance instance = VK_NULL_HANDLE;
+    VkDebugUtilsMessengerEXT messenger = VK_NULL_HANDLE;
+    VkPhysicalDevice gpu = VK_NULL_HANDLE;
+    VkDevice device = VK_NULL_HANDLE;
+    std::uint32_t family = 0;
+    VkQueue queue = VK_NULL_HANDLE;
+    std::vector<std::string> messages;
+
+    static VKAPI_ATTR VkBool32 VKAPI_CALL on_message(VkDebugUtilsMessageSeverityFlagBitsEXT severity,
+                                                     VkDebugUtilsMessageTypeFlagsEXT,
+                                                     const VkDebugUtilsMessengerCallbackDataEXT* data,
+                                                     void* user) {
+        if (severity >= VK_DEBUG_UTILS_MESSAGE_SEVERITY_WARNING_BIT_EXT)
+            static_cast<HostVulkan*>(user)->messages.push_back(data->pMessage);
+        return VK_FALSE;
+    }
+
+    bool create() {
+        VkApplicationInfo app{};
+        app.sType = VK_STRUCTURE_TYPE_APPLICATION_INFO;
+        app.apiVersion = VK_API_VERSION_1_2;
+        VkValidationFeatureEnableEXT sync = VK_VALIDATION_FEATURE_ENABLE_SYNCHRONIZATION_VALIDATION_EXT;
+        VkValidationFeaturesEXT features{};
+        features.sType = VK_STRUCTURE_TYPE_VALIDATION_FEATURES_EXT;
+        features.enabledValidationFeatureCount = 1;
+        features.pEnabledValidationFeatures = &sync;
+        const char* layer = "VK_LAYER_KHRONOS_validation";
+        const char* extensions[] = {VK_EXT_DEBUG_UTILS_EXTENSION_NAME,
+                                    VK_EXT_VALIDATION_FEATURES_EXTENSION_NAME};
+        VkInstanceCreateInfo ci{};
+        ci.sType = VK_STRUCTURE_TYPE_INSTANCE_CREATE_INFO;
+        ci.pNext = &features;
+        ci.pApplicationInfo = &app;
+        ci.enabledLayerCount = 1;
+        ci.ppEnabledLayerNames = &layer;
+        ci.enabledExtensionCount = 2;
+        ci.ppEnabledExtensionNames = extensions;
+        if (vkCreateInstance(&ci, nullptr, &instance) != VK_SUCCESS) return false;
+
+        VkDebugUtilsMessengerCreateInfoEXT mi{};
+        mi.sType = VK_STRUCTURE_TYPE_DEBUG_UTILS_MESSENGER_CREATE_INFO_EXT;
+        mi.messageSeverity = VK_DEBUG_UTILS_MESSAGE_SEVERITY_WARNING_BIT_EXT |
+                             VK_DEBUG_UTILS_MESSAGE_SEVERITY_ERROR_BIT_EXT;
+        mi.messageType = VK_DEBUG_UTILS_MESSAGE_TYPE_GENERAL_BIT_EXT |
+                         VK_DEBUG_UTILS_MESSAGE_TYPE_VALIDATION_BIT_EXT |
+                         VK_DEBUG_UTILS_MESSAGE_TYPE_PERFORMANCE_BIT_EXT;
+        mi.pfnUserCallback = on_message;
+        mi.pUserData = this;
+        auto create_messenger = reinterpret_cast<PFN_vkCreateDebugUtilsMessengerEXT>(
+            vkGetInstanceProcAddr(instance, "vkCreateDebugUtilsMessengerEXT"));
+        if (!create_messenger || create_messenger(instance, &mi, nullptr, &messenger) != VK_SUCCESS)
+            return false;
+
+        std::uint32_t count = 1;
+        VkResult r = vkEnumeratePhysicalDevices(instance, &count, &gpu);
+        if ((r != VK_SUCCESS && r != VK_INCOMPLETE) || count == 0) return false;
+        std::vector<VkQueueFamilyProperties> families(8);
+        count = 8;
+        vkGetPhysicalDeviceQueueFamilyProperties(gpu, &count, families.data());
+        while (family < count && !(families[family].queueFlags & VK_QUEUE_COMPUTE_BIT)) ++family;
+        if (family == count) return false;
+
+        const float priority = 1.0f;
+        VkDeviceQueueCreateInfo qi{};
+        qi.sType = VK_STRUCTURE_TYPE_DEVICE_QUEUE_CREATE_INFO;
+        qi.queueFamilyIndex = family;
+        qi.queueCount = 1;
+        qi.pQueuePriorities = &priority;
+        VkDeviceCreateInfo di{};
+        di.sType = VK_STRUCTURE_TYPE_DEVICE_CREATE_INFO;
+        di.queueCreateInfoCount = 1;
+        di.pQueueCreateInfos = &qi;
+        if (vkCreateDevice(gpu, &di, nullptr, &device) != VK_SUCCESS) return false;
+        vkGetDeviceQueue(device, family, 0, &queue);
+        return true;
+    }
+
+    ~HostVulkan() {
+        if (device) vkDestroyDevice(device, nullptr);
+        if (messenger) {
+            auto destroy = reinterpret_cast<PFN_vkDestroyDebugUtilsMessengerEXT>(
+                vkGetInstanceProcAddr(instance, "vkDestroyDebugUtilsMessengerEXT"));
+            destroy(instance, messenger, nullptr);
+        }
+        if (instance) vkDestroyInstance(instance, nullptr);
+    }
+};
+
+TEST(Context, BorrowedModeUsesTheHostDeviceAndLeavesItAlive) {
+    HostVulkan host;
+    ASSERT_TRUE(host.create()) << "cannot create the host's Vulkan device";
+    CountingAllocator counter;
+    const VkAllocationCallbacks callbacks = counter.callbacks();
+    {
+        ContextCreateInfo info;
+        info.instance = host.instance;
+        info.physical_device = host.gpu;
+        info.device = host.device;
+        info.queue_family = host.family;
+        info.queue = host.queue;
+        info.allocator = &callbacks;
+        auto created = Context::create(info);
+        ASSERT_TRUE(created) << created.message();
+        Context& context = **created;
+        EXPECT_FALSE(context.owns_device());
+        EXPECT_EQ(context.device(), host.device);
+        EXPECT_EQ(context.queue(), host.queue);
+        EXPECT_GT(context.timestamp_valid_bits(), 0u);
+
+        // vkadf works on the borrowed device: a buffer up and back down again.
+        std::vector<std::uint32_t> data(1000);
+        for (std::uint32_t i = 0; i < data.size(); ++i) data[i] = i * 2654435761u;
+        auto buffer = upload_buffer(context, data.data(), data.size() * 4,
+                                    VK_BUFFER_USAGE_STORAGE_BUFFER_BIT |
+                                        VK_BUFFER_USAGE_TRANSFER_SRC_BIT,
+                                    "test buffer");
+        ASSERT_TRUE(buffer) << buffer.message();
+        std::vector<std::uint8_t> back;
+        ASSERT_TRUE(read_buffer(context, *buffer, back));
+        EXPECT_EQ(as<std::uint32_t>(back), data);
+        destroy_buffer(context, *buffer);
+        EXPECT_GT(counter.call_count(), 0u) << "the host's allocator was not used";
+    }
+    // Everything vkadf allocated through the host's allocator is freed again...
+    EXPECT_EQ(counter.live_count(), 0u);
+    // ...and the host's device still works.
+    EXPECT_EQ(vkDeviceWaitIdle(host.device), VK_SUCCESS);
+    VkBufferCreateInfo bi{};
+    bi.sType = VK_STRUCTURE_TYPE_BUFFER_CREATE_INFO;
+    bi.size = 256;
+    bi.usage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT;
+    VkBuffer buffer = VK_NULL_HANDLE;
+    EXPECT_EQ(vkCreateBuffer(host.device, &bi, nullptr, &buffer), VK_SUCCESS);
+    vkDestroyBuffer(host.device, buffer, nullptr);
+    EXPECT_TRUE(host.messages.empty());
+    for (const auto& m : host.messages) ADD_FAILURE() << m;
+}
+
+// ---- Resources --------------------------------------------------------------------------------
+
+TEST(Resources, BufferAndImageRoundTrips) {
+    auto context = validated_context();
+    ASSERT_TRUE(context);
+    std::mt19937 random(7);
+
+    // A 3D RGBA16F image of awkward size, as the corner image is used.
+    const VkExtent3D extent{5, 3, 4};
+    auto image = create_image(*context, VK_IMAGE_TYPE_3D, VK_FORMAT_R16G16B16A16_SFLOAT, extent,
+                              VK_IMAGE_USAGE_SAMPLED_BIT | VK_IMAGE_USAGE_TRANSFER_DST_BIT |
+                                  VK_IMAGE_USAGE_TRANSFER_SRC_BIT,
+                              "test 3D image");
+    ASSERT_TRUE(image) << image.message();
+    EXPECT_NE(image->view, VK_NULL_HANDLE);
+    EXPECT_GE(image->bytes, VkDeviceSize(5 * 3 * 4 * 8));
+    std::vector<std::uint8_t> texels(5 * 3 * 4 * 8);
+    for (auto& b : texels) b = std::uint8_t(random());
+    ASSERT_TRUE(upload_image_3d(*context, *image, texels.data(), texels.size()));
+    std::vector<std::uint8_t> back;
+    auto read = read_image(*context, *image, VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL, back);
+    ASSERT_TRUE(read) << read.message();
+    EXPECT_EQ(back, texels);
+    // Reading leaves it where it was: a second read works the same.
+    ASSERT_TRUE(read_image(*context, *image, VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL, back));
+    EXPECT_EQ(back, texels);
+    // Misuse is refused, not crashed on.
+    EXPECT_FALSE(upload_image_3d(*context, *image, texels.data(), texels.size() - 8));
+    EXPECT_FALSE(read_image_2d(*context, *image, VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL, back));
+    EXPECT_FALSE(read_image(*context, *image, VK_IMAGE_LAYOUT_UNDEFINED, back));
+    destroy_image(*context, *image);
+    EXPECT_EQ(image->image, VK_NULL_HANDLE);
+    destroy_image(*context, *image);  // idempotent
+
+    // A 2D R32F image, as offscreen frames are read back.
+    auto flat = create_image(*context, VK_IMAGE_TYPE_2D, VK_FORMAT_R32_SFLOAT, {7, 9, 1},
+                             VK_IMAGE_USAGE_STORAGE_BIT | VK_IMAGE_USAGE_TRANSFER_DST_BIT |
+                                 VK_IMAGE_USAGE_TRANSFER_SRC_BIT,
+                             "test 2D image");
+    ASSERT_TRUE(flat) << flat.message();
+    std::vector<float> pixels(7 * 9);
+    for (std::size_t i = 0; i < pixels.size(); ++i) pixels[i] = float(i) * 0.5f - 3.0f;
+    ASSERT_TRUE(upload_image_3d(*context, *flat, pixels.data(), pixels.size() * 4));
+    read = read_image_2d(*context, *flat, VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL, back);
+    ASSERT_TRUE(read) << read.message();
+    EXPECT_EQ(as<float>(back), pixels);
+    destroy_image(*context, *flat);
+
+    // Buffers: device-local upload, read-back; a mapped host buffer.
+    std::vector<std::uint8_t> bytes(4099);
+    for (auto& b : bytes) b = std::uint8_t(random());
+    auto buffer = upload_buffer(*context, bytes.data(), bytes.size(),
+                                VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_SRC_BIT,
+                                "test buffer");
+    ASSERT_TRUE(buffer) << buffer.message();
+    ASSERT_TRUE(read_buffer(*context, *buffer, back));
+    EXPECT_EQ(back, bytes);
+    destroy_buffer(*context, *buffer);
+    destroy_buffer(*context, *buffer);  // idempotent
+    auto host = create_host_buffer(*context, 64, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, "params");
+    ASSERT_TRUE(host) << host.message();
+    EXPECT_NE(host->mapped, nullptr);
+    destroy_host_buffer(*context, *host);
+    EXPECT_EQ(host->mapped, nullptr);
+    auto empty = create_buffer(*context, 0, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT,
+                               VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT, "empty buffer");
+    ASSERT_FALSE(empty);
+    EXPECT_NE(empty.message().find("empty buffer"), std::string::npos) << empty.message();
+
+    auto sampler = create_nearest_sampler(*context);
+    ASSERT_TRUE(sampler) << sampler.message();
+    destroy_sampler(*context, *sampler);
+    EXPECT_EQ(*sampler, VK_NULL_HANDLE);
+    expect_validation_clean(*context);
+}
+
+// ---- upload_adf -------------------------------------------------------------------------------
+
+// Checks every texel of the corner image, and both buffers, against the ADF.
+void expect_uploaded(Context& context, const Adf& adf, const GpuAdf& gpu) {
+    EXPECT_EQ(gpu.mode, adf.mode);
+    EXPECT_EQ(gpu.max_level, adf.max_level);
+    EXPECT_EQ(gpu.root_min, adf.root_min);
+    EXPECT_EQ(gpu.root_size, adf.root_size);
+    EXPECT_EQ(gpu.bbox_min, adf.bbox_min);
+    EXPECT_EQ(gpu.bbox_max, adf.bbox_max);
+
+    std::vector<std::uint8_t> bytes;
+    ASSERT_TRUE(read_buffer(context, gpu.nodes, bytes));
+    EXPECT_EQ(as<std::uint32_t>(bytes), adf.nodes);
+    ASSERT_TRUE(read_buffer(context, gpu.leaves, bytes));
+    EXPECT_EQ(as<std::uint32_t>(bytes), adf.leaf_corners);
+
+    const glm::uvec3 e = corner_image_extent(adf);
+    EXPECT_EQ(gpu.corners.extent.width, e.x);
+    EXPECT_EQ(gpu.corners.extent.height, e.y);
+    EXPECT_EQ(gpu.corners.extent.depth, e.z);
+    EXPECT_EQ(gpu.corners.format, adf.mode == Mode::trilinear ? VK_FORMAT_R16_SFLOAT
+                                                              : VK_FORMAT_R16G16B16A16_SFLOAT);
+    auto read = read_image(context, gpu.corners, VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL, bytes);
+    ASSERT_TRUE(read) << read.message();
+    const std::vector<std::uint16_t> halves = as<std::uint16_t>(bytes);
+    const std::uint32_t ch = channels(adf.mode), tpc = texels_per_corner(adf.mode);
+    ASSERT_EQ(halves.size(), std::size_t(e.x) * e.y * e.z * ch);
+
+    // Corner s, value v sits in texel t = s * tpc + v / ch, channel v % ch, at the position
+    // layout.h gives; the read-back is x fastest, then y, then z.
+    std::vector<bool> used(halves.size(), false);
+    const std::uint32_t vpc = values_per_corner(adf.mode);
+    for (std::size_t s = 0; s < adf.corner_count(); ++s) {
+        for (std::uint32_t v = 0; v < vpc; ++v) {
+            const std::size_t t = s * tpc + v / ch;
+            const std::size_t x = t % layout::IMAGE_WIDTH;
+            const std::size_t y = (t / layout::IMAGE_WIDTH) % layout::IMAGE_HEIGHT;
+            const std::size_t z = t / (layout::IMAGE_WIDTH * layout::IMAGE_HEIGHT);
+            ASSERT_LT(x, e.x);
+            ASSERT_LT(y, e.y);
+            ASSERT_LT(z, e.z);
+            const std::size_t at = ((z * e.y + y) * e.x + x) * ch + v % ch;
+            used[at] = true;
+            EXPECT_EQ(glm::unpackHalf1x16(halves[at]), adf.corner_values[s * vpc + v])
+                << "corner " << s << " value " << v;
+        }
+    }
+    for (std::size_t i = 0; i < halves.size(); ++i)
+        if (!used[i]) EXPECT_EQ(halves[i], 0u) << "unused texel channel " << i << " is not 0";
+}
+
+TEST(UploadAdf, RootOnlyAdfInEveryModeMatchesLayout) {
+    auto context = validated_context();
+    ASSERT_TRUE(context);
+    for (Mode mode : {Mode::trilinear, Mode::pseudo_tricubic, Mode::tricubic}) {
+        SCOPED_TRACE(to_string(mode));
+        const Adf adf = root_only_adf(mode);
+        ASSERT_TRUE(validate(adf)) << validate(adf).message();
+        auto gpu = upload_adf(*context, adf);
+        ASSERT_TRUE(gpu) << gpu.message();
+        expect_uploaded(*context, adf, *gpu);
+        EXPECT_EQ(gpu->bytes(), gpu->nodes.size + gpu->leaves.size + gpu->corners.bytes);
+        destroy_gpu_adf(*context, *gpu);
+        EXPECT_EQ(gpu->nodes.buffer, VK_NULL_HANDLE);
+        EXPECT_EQ(gpu->leaves.buffer, VK_NULL_HANDLE);
+        EXPECT_EQ(gpu->corners.image, VK_NULL_HANDLE);
+        destroy_gpu_adf(*context, *gpu);  // idempotent
+    }
+    expect_validation_clean(*context);
+}
+
+TEST(UploadAdf, ManyCornersFillSeveralRows) {
+    // 700 corners (tricubic: 1400 texels, 6 rows): texel positions past the first row.
+    auto context = validated_context();
+    ASSERT_TRUE(context);
+    for (Mode mode : {Mode::trilinear, Mode::tricubic}) {
+        SCOPED_TRACE(to_string(mode));
+        Adf adf = root_only_adf(mode);
+        adf.leaf_corners = {0, 1, 2, 3, 4, 5, 6, 699};
+        adf.corner_values.clear();
+        for (std::uint32_t i = 0; i < 700 * values_per_corner(mode); ++i)
+            adf.corner_values.push_back(float(int(i % 4001) - 2000) * 0.5f);  // exact in fp16
+        auto gpu = upload_adf(*context, adf);
+        ASSERT_TRUE(gpu) << gpu.message();
+        expect_uploaded(*context, adf, *gpu);
+        destroy_gpu_adf(*context, *gpu);
+    }
+    expect_validation_clean(*context);
+}
+
+TEST(UploadAdf, InvalidAdfIsRefusedAndCreatesNothing) {
+    CountingAllocator counter;
+    const VkAllocationCallbacks callbacks = counter.callbacks();
+    ContextCreateInfo info;
+    info.validation = true;
+    info.allocator = &callbacks;
+    auto created = Context::create(info);
+    ASSERT_TRUE(created) << created.message();
+    Context& context = **created;
+
+    Adf bad = root_only_adf(Mode::pseudo_tricubic);
+    bad.leaf_corners[7] = 8;  // only corners 0..7 exist
+    Adf bad_leaf = root_only_adf(Mode::pseudo_tricubic);
+    bad_leaf.nodes[0] = (layout::NODE_LEAF_SURFACE << layout::NODE_TYPE_SHIFT) | 1u;  // 1 leaf
+    for (const Adf* adf : {&bad, &bad_leaf}) {
+        const std::size_t calls = counter.call_count();
+        auto gpu = upload_adf(context, *adf);
+        ASSERT_FALSE(gpu);
+        EXPECT_NE(gpu.message().find("cannot upload the ADF"), std::string::npos) << gpu.message();
+        EXPECT_EQ(counter.call_count(), calls) << "an invalid ADF made Vulkan objects";
+    }
+    // The counter does see an upload: the check above is not vacuous.
+    const std::size_t live = counter.live_count(), calls = counter.call_count();
+    auto gpu = upload_adf(context, root_only_adf(Mode::pseudo_tricubic));
+    ASSERT_TRUE(gpu) << gpu.message();
+    EXPECT_GT(counter.call_count(), calls);
+    destroy_gpu_adf(context, *gpu);
+    EXPECT_EQ(counter.live_count(), live) << "destroy_gpu_adf left host allocations behind";
+    expect_validation_clean(context);
+}
+
+TEST(UploadAdf, AllocationFailureAnywhereIsAnErrorAndLeaksNothing) {
+    // Fail the 1st, 2nd, ... host allocation of an upload in turn: each time upload_adf
+    // returns an error (or succeeds, once past the last allocation), and nothing is left.
+    CountingAllocator counter;
+    const VkAllocationCallbacks callbacks = counter.callbacks();
+    ContextCreateInfo info;
+    info.validation = true;
+    info.allocator = &callbacks;
+    auto created = Context::create(info);
+    ASSERT_TRUE(created) << created.message();
+    Context& context = **created;
+    const Adf adf = root_only_adf(Mode::tricubic);
+
+    int failures = 0;
+    for (long n = 0; n < 200; ++n) {
+        const std::size_t live = counter.live_count();
+        counter.fail_after = n;
+        auto gpu = upload_adf(context, adf);
+        const bool injected = counter.fail_after < 0;  // the failure was used up
+        counter.fail_after = -1;
+        if (gpu) {
+            EXPECT_FALSE(injected) << "allocation " << n << " failed but upload_adf succeeded";
+            expect_uploaded(context, adf, *gpu);
+            destroy_gpu_adf(context, *gpu);
+            EXPECT_EQ(counter.live_count(), live);
+            break;
+        }
+        ++failures;
+        EXPECT_TRUE(injected) << gpu.message();
+        EXPECT_NE(gpu.message().find("ADF"), std::string::npos) << gpu.message();
+        EXPECT_EQ(counter.live_count(), live) << "failed upload leaked (allocation " << n << ")";
+    }
+    EXPECT_GT(failures, 3);  // buffers, memory, image, view, staging all allocate
+    expect_validation_clean(context);
+}
+
+TEST(UploadAdf, FiftyUploadCyclesStayClean) {
+    CountingAllocator counter;
+    const VkAllocationCallbacks callbacks = counter.callbacks();
+    ContextCreateInfo info;
+    info.validation = true;
+    info.allocator = &callbacks;
+    auto created = Context::create(info);
+    ASSERT_TRUE(created) << created.message();
+    Context& context = **created;
+    const std::size_t live = counter.live_count();
+    const Mode modes[] = {Mode::trilinear, Mode::pseudo_tricubic, Mode::tricubic};
+    for (int i = 0; i < 50; ++i) {
+        auto gpu = upload_adf(context, root_only_adf(modes[i % 3]));
+        ASSERT_TRUE(gpu) << "cycle " << i << ": " << gpu.message();
+        destroy_gpu_adf(context, *gpu);
+    }
+    EXPECT_EQ(counter.live_count(), live);
+    expect_validation_clean(context);
+}
+
+}  // namespace
+}  // namespace vkadf

@@ -1,0 +1,5 @@
+add_executable(vkadf_cli vkadf/main.cpp)
+set_target_properties(vkadf_cli PROPERTIES OUTPUT_NAME vkadf RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
+target_link_libraries(vkadf_cli PRIVATE vkadf)
+target_include_directories(vkadf_cli PRIVATE ${CMAKE_SOURCE_DIR}/engine/src)
+target_compile_options(vkadf_cli PRIVATE -Wall -Wextra)
