@@ -22,6 +22,7 @@ add_library(vkadf STATIC
   src/present/compare.cpp
   src/present/shading.cpp
   src/present/offscreen.cpp
+  src/present/exact_render.cpp
   src/util/parallel.cpp
   src/util/atomic_file.cpp
 )

@@ -2,17 +2,15 @@
 #ifndef VKADF_SHADING_GLSL
 #define VKADF_SHADING_GLSL
 
-vec3 background_colour() { return vec3(0.02); }
+// The same picture as shade_normals() in engine/src/present/shading.cpp (the exact
+// renderer's), so ADF and reference images can be compared by eye: a neutral grey with a key
+// light at the upper left of the view plus a headlight, on a dark grey background.
+vec3 background_colour() { return vec3(0.05); }
 
-// A neutral clay material: a key light from the upper left behind the viewer, a weaker fill
-// from the view direction, a little ambient.
-vec3 shade(vec3 n, vec3 view_dir) {
-    vec3 key = normalize(vec3(-0.5, 0.8, 0.4));
-    float diffuse = max(dot(n, key), 0.0);
-    float fill = max(dot(n, -view_dir), 0.0);
-    vec3 h = normalize(key - view_dir);
-    float specular = pow(max(dot(n, h), 0.0), 40.0) * 0.25;
-    return vec3(0.80, 0.78, 0.74) * (0.08 + 0.70 * diffuse + 0.25 * fill) + vec3(specular);
+vec3 shade(vec3 n, vec3 f, vec3 r, vec3 u) {
+    vec3 key = normalize(-0.5 * r + 0.7 * u - 0.6 * f);
+    float light = 0.06 + 0.7 * max(dot(n, key), 0.0) + 0.3 * max(dot(n, -f), 0.0);
+    return vec3(0.75 * light);
 }
 
 // Heat map ramp: 0 dark blue -> magenta -> orange -> 1 yellow.

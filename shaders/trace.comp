@@ -114,7 +114,7 @@ void main() {
         if (view == VIEW_NORMALS) colour = h.normal * 0.5 + 0.5;
         else if (view == VIEW_LEVEL_HEATMAP) colour = heat(float(h.level) / float(max(params.options.y, 1u)));
         else if (view == VIEW_STEPS_HEATMAP) colour = heat(float(h.steps) / float(max_steps_for_heat(params.size.z)));
-        else colour = shade(h.normal, dir);
+        else colour = shade(h.normal, params.forward.xyz, params.right.xyz, params.up.xyz);
     } else if (view == VIEW_STEPS_HEATMAP) {
         colour = heat(float(h.steps) / float(max_steps_for_heat(params.size.z))) * 0.5;
     }

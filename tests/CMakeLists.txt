@@ -8,7 +8,7 @@ foreach(source ${test_sources})
   get_filename_component(name "${source}" NAME_WE)
   add_executable(${name} ${source} support.cpp)
   target_link_libraries(${name} PRIVATE vkadf GTest::gtest GTest::gtest_main Threads::Threads)
-  target_include_directories(${name} PRIVATE ${CMAKE_SOURCE_DIR}/engine/src ${CMAKE_CURRENT_SOURCE_DIR})
+  target_include_directories(${name} PRIVATE ${CMAKE_SOURCE_DIR}/engine/src ${CMAKE_SOURCE_DIR} ${CMAKE_CURRENT_SOURCE_DIR})
   target_compile_definitions(${name} PRIVATE
     VKADF_SHARED_DIR="${shared_dir}"
     VKADF_SOURCE_DIR="${CMAKE_SOURCE_DIR}"

@@ -1,7 +1,9 @@
 // The camera and ray convention, image files and frame metrics of bench/CONVENTIONS.md.
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <limits>
 
 #include <gtest/gtest.h>

@@ -1,5 +1,8 @@
-add_executable(vkadf_cli vkadf/main.cpp)
+find_package(nlohmann_json 3 CONFIG REQUIRED)
+add_executable(vkadf_cli
+  vkadf/main.cpp vkadf/cli.cpp vkadf/cmd_build.cpp vkadf/cmd_render.cpp vkadf/cmd_info.cpp
+  vkadf/cmd_query.cpp vkadf/cmd_compare.cpp vkadf/cmd_bench.cpp)
 set_target_properties(vkadf_cli PROPERTIES OUTPUT_NAME vkadf RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
-target_link_libraries(vkadf_cli PRIVATE vkadf)
+target_link_libraries(vkadf_cli PRIVATE vkadf nlohmann_json::nlohmann_json)
 target_include_directories(vkadf_cli PRIVATE ${CMAKE_SOURCE_DIR}/engine/src)
 target_compile_options(vkadf_cli PRIVATE -Wall -Wextra)

@@ -31,6 +31,7 @@ public:
         : mesh_(std::move(mesh)), scene_(std::move(scene)), method_(method) {
         positions_.reserve(mesh_.positions.size());
         for (const glm::vec3& p : mesh_.positions) positions_.emplace_back(p);
+        diag_ = glm::length(glm::dvec3(mesh_.bbox_max - mesh_.bbox_min));
         if (method_ == SignMethod::pseudonormal) pseudonormals_.emplace(mesh_);
         else winding_.emplace(mesh_);
     }
@@ -42,10 +43,14 @@ public:
         query.y = static_cast<float>(p.y);
         query.z = static_cast<float>(p.z);
         query.time = 0.0f;
-        query.radius = std::numeric_limits<float>::infinity();
+        query.radius = getenv("SEED") ? float(atof(getenv("SEED")) * diag_) : std::numeric_limits<float>::infinity();
         RTCPointQueryContext context;
         rtcInitPointQueryContext(&context);
         rtcPointQuery(scene_.scene(), &query, &context, &EmbreeOracle::visit, &state);
+        if (!std::isfinite(state.best.distance2)) {
+            query.radius = std::numeric_limits<float>::infinity();
+            rtcPointQuery(scene_.scene(), &query, &context, &EmbreeOracle::visit, &state);
+        }
 
         DistanceSample out;
         out.closest = state.best.point;
@@ -116,6 +121,7 @@ private:
     std::vector<glm::dvec3> positions_;  // mesh_ positions in double for the exact distance
     EmbreeScene scene_;
     SignMethod method_;
+    double diag_ = 0.0;
     std::optional<Pseudonormals> pseudonormals_;
     std::optional<WindingNumber> winding_;
 };

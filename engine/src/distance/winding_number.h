@@ -4,6 +4,9 @@
 // replaced by its dipole expansion up to second order, near clusters are summed exactly with the
 // van Oosterom-Strackee solid angle. w is ~1 inside a closed outward-wound mesh, ~0 outside,
 // and degrades gracefully on open, overlapping or inconsistent meshes.
+// Triangles much longer than the typical one are first bisected (exact: solid angles add up),
+// because a long sliver makes every cluster holding it large, so that it is opened from afar;
+// on 2CylinderEngine this cuts the exactly summed triangles per query ~7x.
 #pragma once
 
 #include <cstdint>
@@ -25,6 +28,7 @@ public:
     explicit WindingNumber(const Mesh& mesh, double beta = 2.0);
     double operator()(const glm::dvec3& q) const;   // hierarchical
     double exact(const glm::dvec3& q) const;        // brute-force sum, for tests
+    std::size_t triangle_count() const { return triangles_.size(); }  // after splitting
 
 private:
     struct Triangle {
@@ -34,14 +38,16 @@ private:
         glm::dvec3 center{0.0};  // area-weighted centroid: the expansion point
         double radius = 0.0;     // of the ball around center holding the cluster
         glm::dvec3 normal{0.0};  // order 1: sum of area * unit normal
-        double m[3][3] = {};     // order 2: sum of area * (centroid - center)_i * normal_j
+        double m[3][3] = {};     // order 2: sum of integral of (x - center)_i * normal_j
+        double c[3][3][3] = {};  // order 3: sum of integral of normal_i (x - center)_j (x - center)_k
+        glm::dvec3 u{0.0};       // contraction of c: 2 c_iik + c_kjj (per k)
         std::uint32_t first = 0, count = 0;  // triangles of a leaf
         std::uint32_t left = 0, right = 0;   // children of an inner node (count == 0)
     };
     std::uint32_t build(std::vector<std::uint32_t>& order, std::uint32_t first, std::uint32_t count,
-                        const std::vector<glm::dvec3>& centroids);
+                        const std::vector<Triangle>& triangles, const std::vector<glm::dvec3>& centroids);
 
-    std::vector<Triangle> triangles_;  // in BVH leaf order
+    std::vector<Triangle> triangles_;  // after splitting, in BVH leaf order
     std::vector<Node> nodes_;
     double beta2_;
 };

@@ -452,9 +452,11 @@ Status Context::submit_and_wait(const std::function<void(VkCommandBuffer)>& reco
     // No timeout: a long offscreen frame on lavapipe can take seconds; a hang shows up as
     // VK_ERROR_DEVICE_LOST from the driver.
     const VkResult waited = vkWaitForFences(device_, 1, &fence_, VK_TRUE, UINT64_MAX);
-    const VkResult reset = vkResetFences(device_, 1, &fence_);
     if (auto s = vk_check(waited, "vkWaitForFences (waiting for submitted work)"); !s) return s;
-    return vk_check(reset, "vkResetFences");
+    if (auto s = vk_check(vkResetFences(device_, 1, &fence_), "vkResetFences"); !s) return s;
+    // Reset now rather than at the next submit: frees what the recording held (lavapipe keeps
+    // every recorded command in host memory) and drops references to the caller's objects.
+    return vk_check(vkResetCommandBuffer(cmd, 0), "vkResetCommandBuffer");
 }
 
 Result<std::uint32_t> Context::find_memory_type(std::uint32_t type_bits,

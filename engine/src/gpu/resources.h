@@ -113,7 +113,7 @@ inline constexpr ImageUse kImageComputeStorageWrite{VK_IMAGE_LAYOUT_GENERAL,
 
 // Fills a whole image (2D or 3D; the name says what ADFs use) with tightly packed texels,
 // row by row, slice by slice; size must be extent * texel_bytes(format). The image needs
-// TRANSFER_DST usage; its old contents are discarded. When it returns the image is in
+// TRANSFER_DST and SAMPLED usage; its old contents are discarded. When it returns the image is in
 // SHADER_READ_ONLY_OPTIMAL and visible to compute-shader reads of later submissions.
 Status upload_image_3d(Context& context, GpuImage& image, const void* texels, VkDeviceSize size);
 

@@ -43,6 +43,9 @@ MeshTopology analyze_topology(const Mesh& mesh) {
     const std::vector<std::uint32_t> merged = merge_identical_positions(mesh, &topology.unique_positions);
 
     // Undirected edges as (min, max) keys; a sorted list counts uses without a hash map.
+    // Edges of repeated-vertex triangles count too, a collapsed edge (a, a) included, as
+    // trimesh counts them: the numbers then match MANIFEST.md, and such a triangle does make
+    // the mesh unfit for pseudonormals.
     std::vector<std::uint64_t> edges;
     edges.reserve(mesh.triangles.size() * 3);
     for (const glm::uvec3& t : mesh.triangles) {
@@ -50,7 +53,6 @@ MeshTopology analyze_topology(const Mesh& mesh) {
         const std::uint32_t v[3] = {merged[t.x], merged[t.y], merged[t.z]};
         for (int e = 0; e < 3; ++e) {
             std::uint32_t a = v[e], b = v[(e + 1) % 3];
-            if (a == b) continue;  // a collapsed edge joins nothing
             if (a > b) std::swap(a, b);
             edges.push_back((std::uint64_t(a) << 32) | b);
         }

@@ -46,12 +46,12 @@ std::vector<std::uint8_t> shade_normals(const Frame& frame, const glm::vec3& vie
     glm::vec3 r = glm::cross(f, glm::vec3(0, 1, 0));
     r = glm::length(r) > 1e-4f ? glm::normalize(r) : glm::vec3(1, 0, 0);  // looking straight up/down
     const glm::vec3 u = glm::cross(r, f);
-    const glm::vec3 key = glm::normalize(-0.5f * r + 0.7f * u - 0.6f * f);
+    const glm::vec3 key = glm::normalize(-0.6f * r + 0.7f * u - 0.45f * f);
     const glm::vec3 toward_eye = -f;
 
     // Neutral grey, light weights adding up to ~1 at the brightest spots so nothing clips.
     const float albedo = 0.75f;
-    const float ambient = 0.06f, key_weight = 0.7f, head_weight = 0.3f;
+    const float ambient = 0.05f, key_weight = 0.75f, head_weight = 0.2f;
 
     const bool have_normals = frame.normal.size() == pixels;
     const bool have_depth = frame.depth.size() == pixels;

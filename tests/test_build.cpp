@@ -1,0 +1,170 @@
+// Properties of the ADF builder: the error bound holds at the test points, corners are shared,
+// the octree is a valid tree, pseudo-tricubic needs far fewer cells than trilinear, parameters
+// and memory budgets are checked.
+#include <cmath>
+#include <random>
+
+#include <gtest/gtest.h>
+
+#include "analytic.h"
+#include "format/octree.h"
+#include "shaders/layout.h"
+#include "support.h"
+#include "vkadf/adf.h"
+#include "vkadf/reconstruct.h"
+
+using namespace vkadf;
+
+namespace {
+
+Adf build(const DistanceOracle& oracle, Mode mode, int level, double error, bool surface = true,
+          BuildStats* stats = nullptr) {
+    BuildParams params;
+    params.mode = mode;
+    params.max_level = level;
+    params.max_error = error;
+    params.surface = surface;
+    auto adf = build_adf(oracle, params, stats);
+    EXPECT_TRUE(adf.ok()) << (adf.ok() ? "" : adf.message());
+    return adf.ok() ? std::move(adf.value()) : Adf{};
+}
+
+// The mean angle between the reconstruction's gradient and the sphere's normal on the sphere.
+double sphere_normal_error_degrees(const Adf& adf, glm::dvec3 centre, double radius) {
+    std::mt19937 rng(11);
+    std::normal_distribution<double> normal;
+    double sum = 0.0;
+    const int n = 4000;
+    for (int i = 0; i < n; ++i) {
+        const glm::dvec3 dir = glm::normalize(glm::dvec3(normal(rng), normal(rng), normal(rng)));
+        glm::vec3 g;
+        sample(adf, glm::vec3(centre + radius * dir), &g);
+        const double c = glm::dot(glm::normalize(glm::dvec3(g)), dir);
+        sum += std::acos(std::clamp(c, -1.0, 1.0)) * 180.0 / M_PI;
+    }
+    return sum / n;
+}
+
+}  // namespace
+
+TEST(Build, RejectsAbsurdParameters) {
+    test::SphereOracle sphere(glm::dvec3(0.0), 0.4);
+    for (auto [level, error] : std::vector<std::pair<int, double>>{{30, 1e-3}, {0, 1e-3}, {-1, 1e-3}, {8, 0.0},
+                                                                   {8, -1e-3}, {8, NAN}, {8, INFINITY}, {8, 2.0}}) {
+        BuildParams params;
+        params.max_level = level;
+        params.max_error = error;
+        auto adf = build_adf(sphere, params);
+        ASSERT_FALSE(adf.ok()) << level << " " << error;
+        EXPECT_NE(adf.message().find("max"), std::string::npos) << adf.message();
+    }
+}
+
+TEST(Build, StopsAtTheMemoryBudgetWithAClearError) {
+    test::SphereOracle sphere(glm::dvec3(0.0), 0.4);
+    BuildParams params;
+    params.max_level = 12;
+    params.max_error = 1e-6;
+    params.surface = false;
+    params.max_memory_bytes = 8u << 20;
+    auto adf = build_adf(sphere, params);
+    ASSERT_FALSE(adf.ok());
+    EXPECT_NE(adf.message().find("memory budget"), std::string::npos) << adf.message();
+}
+
+TEST(Build, ErrorBoundHoldsAtTheTestPointsOfEveryTestedLeaf) {
+    test::SphereOracle sphere(glm::dvec3(0.1, -0.2, 0.3), 0.4);
+    for (Mode mode : {Mode::trilinear, Mode::pseudo_tricubic, Mode::tricubic}) {
+        const double max_error = 1e-3;
+        const Adf adf = build(sphere, mode, 6, max_error);
+        ASSERT_TRUE(validate(adf).ok());
+        // Walk all leaves: every surface leaf above the max level meets the bound at the 27 points.
+        std::size_t checked = 0;
+        std::vector<std::pair<std::uint32_t, glm::ivec4>> stack{{0u, glm::ivec4(0, 0, 0, 0)}};  // node, origin+level
+        while (!stack.empty()) {
+            auto [node, cell] = stack.back();
+            stack.pop_back();
+            const std::uint32_t word = adf.nodes[node];
+            const int level = cell.w;
+            if ((word >> layout::NODE_TYPE_SHIFT) == layout::NODE_INTERNAL) {
+                for (int c = 0; c < 8; ++c)
+                    stack.push_back({(word & layout::NODE_PAYLOAD_MASK) + c,
+                                     glm::ivec4(2 * cell.x + (c & 1), 2 * cell.y + ((c >> 1) & 1), 2 * cell.z + (c >> 2),
+                                                level + 1)});
+                continue;
+            }
+            if ((word >> layout::NODE_TYPE_SHIFT) != layout::NODE_LEAF_SURFACE || level == 6) continue;
+            const CellSamples samples = cell_samples(adf, word & layout::NODE_PAYLOAD_MASK);
+            const float h = 1.0f / float(1 << level);
+            for (int z = 0; z <= 4; ++z)
+                for (int y = 0; y <= 4; ++y)
+                    for (int x = 0; x <= 4; ++x) {
+                        const bool frisken = x % 2 == 0 && y % 2 == 0 && z % 2 == 0;
+                        const bool interior = x % 2 == 1 && y % 2 == 1 && z % 2 == 1;
+                        if (!frisken && !interior) continue;
+                        const glm::vec3 uvw = glm::vec3(x, y, z) * 0.25f;
+                        const glm::dvec3 p = adf.root_min + adf.root_size * (glm::dvec3(cell.x, cell.y, cell.z) + glm::dvec3(uvw)) * double(h);
+                        const double exact = sphere.query(p).distance / adf.root_size;
+                        const double value = reconstruct(mode, samples, uvw, h).value;
+                        EXPECT_LE(std::fabs(value - exact), max_error * 1.0001) << to_string(mode);
+                        ++checked;
+                    }
+        }
+        EXPECT_GT(checked, 100u);
+    }
+}
+
+TEST(Build, CornersAreSharedBetweenLeaves) {
+    test::SphereOracle sphere(glm::dvec3(0.0), 0.4);
+    BuildStats stats;
+    const Adf adf = build(sphere, Mode::pseudo_tricubic, 7, 1e-4, true, &stats);
+    const double per_leaf = double(adf.corner_count()) / double(adf.leaf_count());
+    EXPECT_LT(per_leaf, 2.5) << "corners per leaf";
+    EXPECT_EQ(stats.corners, adf.corner_count());
+    EXPECT_EQ(stats.cells, adf.nodes.size());
+    EXPECT_EQ(stats.leaves, adf.leaf_count());
+}
+
+TEST(Build, FullAdfBoundsTheErrorEverywhere) {
+    test::SphereOracle sphere(glm::dvec3(0.0), 0.4);
+    const Adf adf = build(sphere, Mode::pseudo_tricubic, 6, 2e-3, false);
+    std::mt19937 rng(5);
+    std::uniform_real_distribution<double> u(0.0, 1.0);
+    double worst = 0.0;
+    for (int i = 0; i < 5000; ++i) {
+        const glm::dvec3 p = adf.root_min + adf.root_size * glm::dvec3(u(rng), u(rng), u(rng));
+        worst = std::max(worst, std::fabs(sample(adf, glm::vec3(p)) - sphere.query(p).distance) / adf.root_size);
+    }
+    // Between test points the error may exceed the bound a little (DESIGN.md: ~1.6x).
+    EXPECT_LT(worst, 2.0 * 2e-3);
+}
+
+// Figure 6.4's measurement: a sphere (radius 0.4 of a unit root) at uniform level 4.
+TEST(Build, PseudoTricubicSphereNormalsAreFiftyTimesBetterThanTrilinear) {
+    test::SphereOracle sphere(glm::dvec3(0.0), 0.4 / 1.02 * 1.02);
+    // max_error tiny: every cell near the surface is split down to the level: uniform level.
+    const Adf tri = build(sphere, Mode::trilinear, 4, 1e-9);
+    const Adf pseudo = build(sphere, Mode::pseudo_tricubic, 4, 1e-9);
+    const double e_tri = sphere_normal_error_degrees(tri, glm::dvec3(0.0), 0.4);
+    const double e_pseudo = sphere_normal_error_degrees(pseudo, glm::dvec3(0.0), 0.4);
+    std::printf("sphere level 4, mean normal error: trilinear %.3f deg, pseudo-tricubic %.4f deg (ratio %.0f)\n", e_tri,
+                e_pseudo, e_tri / e_pseudo);
+    EXPECT_LT(e_pseudo * 50.0, e_tri);
+}
+
+TEST(Build, BunnyPseudoTricubicNeedsLessThanHalfTheCells) {
+    if (!test::has_shared()) GTEST_SKIP() << "../shared not present";
+    auto mesh = load_gltf(test::shared_mesh("bunny"));
+    ASSERT_TRUE(mesh.ok()) << mesh.message();
+    auto oracle = DistanceOracle::create(mesh.value());
+    ASSERT_TRUE(oracle.ok()) << oracle.message();
+    const Adf tri = build(*oracle.value(), Mode::trilinear, 8, 1e-3);
+    const Adf pseudo = build(*oracle.value(), Mode::pseudo_tricubic, 8, 1e-3);
+    const double ratio = double(pseudo.nodes.size()) / double(tri.nodes.size());
+    std::printf("bunny level 8, 1e-3: %zu trilinear, %zu pseudo-tricubic cells (ratio %.3f)\n", tri.nodes.size(),
+                pseudo.nodes.size(), ratio);
+    EXPECT_LT(ratio, 0.45);
+    // The reference builder of DESIGN.md gets 78,577 and 34,209; fp16 rounding moves a few cells.
+    EXPECT_NEAR(double(tri.nodes.size()), 78577.0, 0.01 * 78577.0);
+    EXPECT_NEAR(double(pseudo.nodes.size()), 34209.0, 0.01 * 34209.0);
+}

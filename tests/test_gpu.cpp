@@ -1,0 +1,188 @@
+// The GPU against the C++ reference, on lavapipe, with the validation layer (synchronization
+// validation on) watching: the shader's reconstruction equals the reference at random points
+// in real cells, and a traced bunny matches exact ray casting of the mesh.
+#include <cmath>
+#include <random>
+
+#include <gtest/gtest.h>
+
+#include "analytic.h"
+#include "format/octree.h"
+#include "gpu/probe.h"
+#include "shaders/layout.h"
+#include "support.h"
+#include "vkadf/adf.h"
+#include "vkadf/exact_render.h"
+#include "vkadf/tracer.h"
+
+using namespace vkadf;
+
+namespace {
+
+Adf build_mesh_adf(const std::string& name, Mode mode, int level, double error, std::unique_ptr<DistanceOracle>* keep = nullptr) {
+    auto mesh = load_gltf(test::shared_mesh(name));
+    EXPECT_TRUE(mesh.ok()) << mesh.message();
+    auto oracle = DistanceOracle::create(mesh.value());
+    EXPECT_TRUE(oracle.ok()) << oracle.message();
+    BuildParams params;
+    params.mode = mode;
+    params.max_level = level;
+    params.max_error = error;
+    auto adf = build_adf(*oracle.value(), params);
+    EXPECT_TRUE(adf.ok()) << adf.message();
+    if (keep) *keep = std::move(oracle.value());
+    return std::move(adf.value());
+}
+
+// Random points strictly inside random surface leaves (away from faces, where the float
+// arithmetic of a descent could legitimately pick the neighbour).
+std::vector<glm::vec3> points_in_leaves(const Adf& adf, std::size_t count) {
+    std::mt19937 rng(42);
+    std::uniform_real_distribution<float> u(0.0f, 1.0f);
+    std::vector<glm::vec3> points;
+    while (points.size() < count) {
+        const glm::vec3 local(u(rng), u(rng), u(rng));
+        const LeafLookup cell = find_leaf(adf, local);
+        if (glm::any(glm::lessThan(cell.uvw, glm::vec3(0.02f))) || glm::any(glm::greaterThan(cell.uvw, glm::vec3(0.98f))))
+            continue;
+        // Half the points in surface leaves: those are the ones the tracer reconstructs.
+        if (cell.type != layout::NODE_LEAF_SURFACE && points.size() % 2 == 0) continue;
+        points.push_back(glm::vec3(adf.root_min) + local * float(adf.root_size));
+    }
+    return points;
+}
+
+}  // namespace
+
+TEST(Gpu, ShaderReconstructionEqualsTheReferenceForEveryScheme) {
+    if (!test::has_shared()) GTEST_SKIP() << "../shared not present";
+    auto context = test::validated_context();
+    ASSERT_TRUE(context);
+    for (Mode mode : {Mode::trilinear, Mode::pseudo_tricubic, Mode::tricubic}) {
+        const Adf adf = build_mesh_adf("bunny", mode, 7, 1e-3);
+        const std::vector<glm::vec3> points = points_in_leaves(adf, 12000);
+        auto gpu = upload_adf(*context, adf);
+        ASSERT_TRUE(gpu.ok()) << gpu.message();
+        GpuAdf gpu_adf = gpu.value();
+        auto probed = probe_field(*context, gpu_adf, points);
+        destroy_gpu_adf(*context, gpu_adf);
+        ASSERT_TRUE(probed.ok()) << probed.message();
+        double worst_value = 0.0, worst_gradient = 0.0;
+        std::size_t other_leaf = 0;
+        for (std::size_t i = 0; i < points.size(); ++i) {
+            const glm::vec3 local = (points[i] - glm::vec3(adf.root_min)) / float(adf.root_size);
+            const LeafLookup cell = find_leaf(adf, local);
+            other_leaf += cell.node != probed->leaf_nodes[i];
+            glm::vec3 g;
+            const float value = sample(adf, points[i], &g);
+            const double h = cell.size * adf.root_size;  // world cell side
+            worst_value = std::max(worst_value, std::fabs(value - probed->values[i].x) / h);
+            worst_gradient = std::max(worst_gradient, double(glm::length(g - glm::vec3(probed->values[i].y, probed->values[i].z, probed->values[i].w))));
+        }
+        std::printf("%s: %zu points, max |GPU - C++| %.2g of the cell size, gradient %.2g\n", to_string(mode),
+                    points.size(), worst_value, worst_gradient);
+        EXPECT_EQ(other_leaf, 0u) << to_string(mode);
+        EXPECT_LT(worst_value, 1e-5) << to_string(mode);
+        EXPECT_LT(worst_gradient, 1e-3) << to_string(mode);
+    }
+    test::expect_validation_clean(*context);
+}
+
+// The acceptance render of the core pipeline: bunny, pseudo-tricubic, level 8, error 1e-3,
+// orbit:30,20,1.6, 512x512, against exact ray casting.
+TEST(Gpu, BunnyRenderMatchesExactRayCasting) {
+    if (!test::has_shared()) GTEST_SKIP() << "../shared not present";
+    std::unique_ptr<DistanceOracle> oracle;
+    const Adf adf = build_mesh_adf("bunny", Mode::pseudo_tricubic, 8, 1e-3, &oracle);
+    auto context = test::validated_context();
+    ASSERT_TRUE(context);
+    auto gpu = upload_adf(*context, adf);
+    ASSERT_TRUE(gpu.ok()) << gpu.message();
+    GpuAdf gpu_adf = gpu.value();
+    const int size = 512;
+    const Camera camera = orbit_camera(*parse_orbit("orbit:30,20,1.6"), adf.bbox_min, adf.bbox_max);
+    Result<Frame> frame = Error{""};
+    {
+        auto tracer = Tracer::create(*context);
+        ASSERT_TRUE(tracer.ok()) << tracer.message();
+        auto renderer = OffscreenRenderer::create(*context, *tracer.value(), size, size);
+        ASSERT_TRUE(renderer.ok()) << renderer.message();
+        frame = renderer.value()->render(gpu_adf, camera, TraceOptions{});
+    }
+    destroy_gpu_adf(*context, gpu_adf);
+    ASSERT_TRUE(frame.ok()) << frame.message();
+
+    auto caster = ExactRayCaster::create(oracle->mesh());
+    ASSERT_TRUE(caster.ok()) << caster.message();
+    auto exact = render_exact(*caster.value(), camera, size, size);
+    ASSERT_TRUE(exact.ok()) << exact.message();
+    const double diag = glm::length(adf.bbox_max - adf.bbox_min);
+    auto c = compare_frames(frame.value(), exact.value(), diag);
+    ASSERT_TRUE(c.ok()) << c.message();
+    std::printf("bunny vs exact: hit/miss %.3g, depth median %.3g p99 %.3g, normal mean %.3g p99 %.3g deg\n",
+                c->hit_miss_disagreement, c->depth_error_median, c->depth_error_p99, c->normal_angle_mean,
+                c->normal_angle_p99);
+    EXPECT_LT(c->hit_miss_disagreement, 1e-3);
+    EXPECT_LT(c->depth_error_p99, 2e-3);
+    EXPECT_LT(c->normal_angle_mean, 4.0);
+
+    // The tracer adds no error of its own: the ADF's own gradient at the exact hit points
+    // (C++ reference) is as far from the exact normals as the rendered normals are.
+    const RayFrame rays = ray_frame(camera, size, size);
+    double field_sum = 0.0, rendered_sum = 0.0;
+    std::size_t both = 0;
+    auto angle = [](glm::vec3 a, glm::vec3 b) {
+        return std::atan2(glm::length(glm::cross(a, b)), glm::dot(a, b)) * 180.0 / M_PI;
+    };
+    for (int j = 0; j < size; ++j)
+        for (int i = 0; i < size; ++i) {
+            const std::size_t p = std::size_t(j) * size + i;
+            if (!std::isfinite(exact->depth[p]) || !std::isfinite(frame->depth[p])) continue;
+            const glm::vec3 hit = rays.origin + exact->depth[p] * ray_direction(rays, i, j, size, size);
+            glm::vec3 g;
+            sample(adf, hit, &g);
+            field_sum += angle(glm::normalize(g), exact->normal[p]);
+            rendered_sum += angle(frame->normal[p], exact->normal[p]);
+            ++both;
+        }
+    const double field_mean = field_sum / double(both), rendered_mean = rendered_sum / double(both);
+    std::printf("normal error: rendered %.4f deg, ADF gradient at the exact hits %.4f deg\n", rendered_mean, field_mean);
+    EXPECT_LT(std::fabs(rendered_mean - field_mean), 0.05 * field_mean);
+    test::expect_validation_clean(*context);
+}
+
+// Every shared mesh builds and renders, and shows up where the exact render does.
+TEST(Gpu, EverySharedMeshBuildsAndRenders) {
+    if (!test::has_shared()) GTEST_SKIP() << "../shared not present";
+    auto context = test::validated_context();
+    ASSERT_TRUE(context);
+    auto tracer = Tracer::create(*context);
+    ASSERT_TRUE(tracer.ok()) << tracer.message();
+    const int size = 96;
+    auto renderer = OffscreenRenderer::create(*context, *tracer.value(), size, size);
+    ASSERT_TRUE(renderer.ok()) << renderer.message();
+    for (const char* name : {"bunny", "teapot", "fandisk", "turbine", "duck", "suzanne", "knot", "2CylinderEngine"}) {
+        std::unique_ptr<DistanceOracle> oracle;
+        const Adf adf = build_mesh_adf(name, Mode::pseudo_tricubic, 6, 2e-3, &oracle);
+        auto gpu = upload_adf(*context, adf);
+        ASSERT_TRUE(gpu.ok()) << name << ": " << gpu.message();
+        GpuAdf gpu_adf = gpu.value();
+        const Camera camera = orbit_camera(*parse_orbit("orbit:30,20,1.6"), adf.bbox_min, adf.bbox_max);
+        auto frame = renderer.value()->render(gpu_adf, camera, TraceOptions{});
+        destroy_gpu_adf(*context, gpu_adf);
+        ASSERT_TRUE(frame.ok()) << name << ": " << frame.message();
+        auto caster = ExactRayCaster::create(oracle->mesh());
+        ASSERT_TRUE(caster.ok());
+        auto exact = render_exact(*caster.value(), camera, size, size);
+        ASSERT_TRUE(exact.ok());
+        auto c = compare_frames(frame.value(), exact.value(), glm::length(adf.bbox_max - adf.bbox_min));
+        ASSERT_TRUE(c.ok());
+        std::printf("%-16s %7zu cells: hit/miss %.3g, depth p99 %.3g, normal mean %.2f deg\n", name, adf.nodes.size(),
+                    c->hit_miss_disagreement, c->depth_error_p99, c->normal_angle_mean);
+        EXPECT_GT(c->both_hit, std::size_t(size * size / 20)) << name;
+        EXPECT_LT(c->hit_miss_disagreement, 0.03) << name;
+    }
+    renderer.value().reset();
+    tracer.value().reset();
+    test::expect_validation_clean(*context);
+}

@@ -1,0 +1,219 @@
+#include "cli.h"
+
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+
+namespace vkadf::cli {
+
+int fail(const std::string& message) {
+    std::fprintf(stderr, "vkadf: %s\n", message.c_str());
+    return 1;
+}
+
+Result<Args> parse_args(int argc, char** argv, int first, const OptionSpec& spec, const std::string& command) {
+    Args args;
+    for (int i = first; i < argc; ++i) {
+        const std::string a = argv[i];
+        if (a == "-h" || a == "--help") {
+            args.flags.insert("--help");
+        } else if (spec.with_value.count(a)) {
+            if (i + 1 >= argc) return Error{"option " + a + " needs a value (see vkadf " + command + " --help)"};
+            args.values[a] = argv[++i];
+        } else if (spec.flags.count(a)) {
+            args.flags.insert(a);
+        } else if (a.size() > 1 && a[0] == '-') {
+            return Error{"unknown option '" + a + "' (see vkadf " + command + " --help)"};
+        } else {
+            args.positional.push_back(a);
+        }
+    }
+    return args;
+}
+
+Result<int> parse_int(const std::string& text, const std::string& what, int lo, int hi) {
+    char* end = nullptr;
+    errno = 0;
+    const long v = std::strtol(text.c_str(), &end, 10);
+    if (text.empty() || *end != '\0' || errno == ERANGE || v < lo || v > hi)
+        return Error{what + " must be an integer in " + std::to_string(lo) + ".." + std::to_string(hi) + ", not '" +
+                     text + "'"};
+    return int(v);
+}
+
+Result<double> parse_double(const std::string& text, const std::string& what) {
+    char* end = nullptr;
+    const double v = std::strtod(text.c_str(), &end);
+    if (text.empty() || *end != '\0' || !std::isfinite(v)) return Error{what + " must be a finite number, not '" + text + "'"};
+    return v;
+}
+
+Result<glm::ivec2> parse_size(const std::string& text) {
+    const auto x = text.find('x');
+    if (x == std::string::npos) return Error{"size must be WxH, e.g. 512x512, not '" + text + "'"};
+    auto w = parse_int(text.substr(0, x), "image width", 1, 16384);
+    if (!w) return w.error();
+    auto h = parse_int(text.substr(x + 1), "image height", 1, 16384);
+    if (!h) return h.error();
+    return glm::ivec2(w.value(), h.value());
+}
+
+const char* kBuildOptionsHelp =
+    "  --mode M          reconstruction: pseudo-tricubic (default), trilinear, tricubic\n"
+    "  --max-level N     deepest octree level, 1..12 (default 8)\n"
+    "  --max-error E     max reconstruction error at the test points, relative to the\n"
+    "                    root cube's side (default 1e-3)\n"
+    "  --surface         refine only cells that can hold the surface (default)\n"
+    "  --full            refine every cell until it meets the error bound\n"
+    "  --max-memory MIB  stop with an error if the build would need more (default: half of RAM)\n";
+
+void add_build_options(OptionSpec& spec) {
+    for (const char* o : {"--mode", "--max-level", "--max-error", "--max-memory"}) spec.with_value.insert(o);
+    for (const char* o : {"--surface", "--full"}) spec.flags.insert(o);
+}
+
+Result<BuildParams> build_params_from(const Args& args) {
+    BuildParams params;
+    if (args.values.count("--mode")) {
+        auto mode = parse_mode(args.get("--mode"));
+        if (!mode) return mode.error();
+        params.mode = mode.value();
+    }
+    if (args.values.count("--max-level")) {
+        auto level = parse_int(args.get("--max-level"), "--max-level", kMinLevel, kMaxLevel);
+        if (!level) return level.error();
+        params.max_level = level.value();
+    }
+    if (args.values.count("--max-error")) {
+        auto error = parse_double(args.get("--max-error"), "--max-error");
+        if (!error) return error.error();
+        params.max_error = error.value();
+    }
+    if (args.flags.count("--surface") && args.flags.count("--full"))
+        return Error{"--surface and --full exclude each other"};
+    params.surface = !args.flags.count("--full");
+    if (args.values.count("--max-memory")) {
+        auto mib = parse_int(args.get("--max-memory"), "--max-memory (MiB)", 1, 1 << 30);
+        if (!mib) return mib.error();
+        params.max_memory_bytes = std::size_t(mib.value()) << 20;
+    }
+    if (Status s = validate(params); !s) return s.error();
+    return params;
+}
+
+bool is_mesh_path(const std::string& path) {
+    const std::string ext = std::filesystem::path(path).extension().string();
+    return ext == ".glb" || ext == ".gltf" || ext == ".GLB" || ext == ".GLTF";
+}
+
+Result<LoadedAdf> load_or_build(const std::string& path, const Args& args, bool progress) {
+    LoadedAdf out;
+    if (!is_mesh_path(path)) {
+        auto adf = load_adf(path);
+        if (!adf) return adf.error();
+        out.adf = std::move(adf.value());
+        return out;
+    }
+    auto params = build_params_from(args);
+    if (!params) return params.error();
+    auto mesh = load_gltf(path);
+    if (!mesh) return mesh.error();
+    auto oracle = DistanceOracle::create(mesh.value());
+    if (!oracle) return oracle.error();
+    const MeshTopology topology = analyze_topology(mesh.value());
+    if (progress) {
+        std::fprintf(stderr, "mesh %s: %zu vertices, %zu triangles, %s; sign by %s\n", path.c_str(),
+                     mesh->positions.size(), mesh->triangles.size(),
+                     topology.closed() ? "closed" : "open or non-manifold", to_string(oracle.value()->sign_method()));
+        if (!topology.closed())
+            std::fprintf(stderr, "warning: %zu boundary and %zu non-manifold edges: inside/outside is decided by "
+                                 "the winding number and may be uncertain near holes\n",
+                         topology.boundary_edges, topology.nonmanifold_edges);
+    }
+    BuildParams p = params.value();
+    if (progress) {
+        p.progress = [](const BuildProgress& pr) {
+            std::fprintf(stderr, "  level %2d: %9zu cells  (%zu so far, %.2f s)\n", pr.level, pr.cells_at_level,
+                         pr.cells_so_far, pr.seconds);
+        };
+    }
+    auto adf = build_adf(*oracle.value(), p, &out.stats);
+    if (!adf) return adf.error();
+    out.adf = std::move(adf.value());
+    out.built = true;
+    return out;
+}
+
+Json adf_json(const Adf& adf) {
+    int deepest = 0;
+    // The deepest level actually present: walk the breadth-first node order.
+    std::vector<std::uint8_t> depth(adf.nodes.size(), 0);
+    for (std::size_t i = 0; i < adf.nodes.size(); ++i)
+        if ((adf.nodes[i] >> 30) == 0) {
+            const std::uint32_t first = adf.nodes[i] & 0x3FFFFFFFu;
+            for (int c = 0; c < 8; ++c) depth[first + c] = std::uint8_t(depth[i] + 1);
+            deepest = std::max(deepest, depth[i] + 1);
+        }
+    std::size_t surface_leaves = 0;
+    for (std::uint32_t w : adf.nodes) surface_leaves += (w >> 30) == 1;
+    Json j;
+    j["mode"] = to_string(adf.mode);
+    j["cells"] = adf.nodes.size();
+    j["leaves"] = adf.leaf_count();
+    j["surface_leaves"] = surface_leaves;
+    j["corners"] = adf.corner_count();
+    j["max_level"] = adf.max_level;
+    j["deepest_level"] = deepest;
+    j["max_error"] = adf.max_error;
+    j["max_error_absolute"] = adf.max_error * adf.root_size;
+    j["surface"] = adf.surface;
+    j["bytes"] = gpu_bytes(adf);
+    j["bytes_per_corner"] = bytes_per_corner(adf.mode);
+    j["root_min"] = {adf.root_min.x, adf.root_min.y, adf.root_min.z};
+    j["root_size"] = adf.root_size;
+    j["bbox_min"] = {adf.bbox_min.x, adf.bbox_min.y, adf.bbox_min.z};
+    j["bbox_max"] = {adf.bbox_max.x, adf.bbox_max.y, adf.bbox_max.z};
+    return j;
+}
+
+Json build_stats_json(const BuildStats& stats) {
+    Json levels = Json::array();
+    for (std::size_t l = 0; l < stats.levels.size(); ++l)
+        levels.push_back({{"level", l}, {"cells", stats.levels[l].cells}, {"leaves", stats.levels[l].leaves},
+                          {"tested", stats.levels[l].tested}});
+    return {{"build_seconds", stats.seconds}, {"distance_queries", stats.distance_queries},
+            {"sign", to_string(stats.sign)}, {"levels", levels}};
+}
+
+void print_adf_summary(const Adf& adf) {
+    const Json j = adf_json(adf);
+    std::printf("%s ADF, %s: %zu cells, %zu leaves (%zu near the surface), %zu corners, deepest level %d of %u\n",
+                to_string(adf.mode), adf.surface ? "surface" : "full", adf.nodes.size(), adf.leaf_count(),
+                std::size_t(j["surface_leaves"]), adf.corner_count(), int(j["deepest_level"]), adf.max_level);
+    std::printf("max error %.3g of the root side (%.4g world units); root cube min (%.4g, %.4g, %.4g), side %.4g\n",
+                adf.max_error, adf.max_error * adf.root_size, adf.root_min.x, adf.root_min.y, adf.root_min.z,
+                adf.root_size);
+    std::printf("GPU memory %.3f MiB (%u bytes per corner sample)\n", double(gpu_bytes(adf)) / (1 << 20),
+                bytes_per_corner(adf.mode));
+}
+
+void print_build_stats(const BuildStats& stats, const Adf& adf) {
+    std::printf("level      cells     leaves     tested\n");
+    for (std::size_t l = 0; l < stats.levels.size(); ++l)
+        std::printf("%5zu %10zu %10zu %10zu\n", l, stats.levels[l].cells, stats.levels[l].leaves, stats.levels[l].tested);
+    print_adf_summary(adf);
+    std::printf("built in %.2f s (%zu exact distance queries, sign by %s)\n", stats.seconds, stats.distance_queries,
+                to_string(stats.sign));
+}
+
+Result<std::unique_ptr<Context>> make_context(const Args& args) {
+    ContextCreateInfo info;
+    const char* env = std::getenv("VKADF_VALIDATION");
+    info.validation = args.flags.count("--validation") || (env && std::string(env) == "1");
+    if (info.validation)
+        info.on_validation_message = [](const std::string& m) { std::fprintf(stderr, "%s\n", m.c_str()); };
+    return Context::create(info);
+}
+
+}  // namespace vkadf::cli

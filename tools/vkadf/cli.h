@@ -1,0 +1,76 @@
+// Shared pieces of the vkadf command line: argument parsing, loading or building an ADF,
+// JSON output. Each command lives in its own cmd_*.cpp.
+#pragma once
+
+#include <map>
+#include <memory>
+#include <set>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "vkadf/adf.h"
+#include "vkadf/camera.h"
+#include "vkadf/gpu.h"
+#include "vkadf/result.h"
+
+namespace vkadf::cli {
+
+using Json = nlohmann::ordered_json;
+
+struct Args {
+    std::vector<std::string> positional;
+    std::map<std::string, std::string> values;  // --name value
+    std::set<std::string> flags;                // --name
+    bool has(const std::string& name) const { return values.count(name) || flags.count(name); }
+    std::string get(const std::string& name, const std::string& fallback = "") const {
+        auto it = values.find(name);
+        return it == values.end() ? fallback : it->second;
+    }
+};
+
+struct OptionSpec {
+    std::set<std::string> with_value;  // e.g. "-o", "--mode"
+    std::set<std::string> flags;       // e.g. "--json"
+};
+
+// Parses argv[first..]; "-h"/"--help" become the flag "--help".
+Result<Args> parse_args(int argc, char** argv, int first, const OptionSpec& spec, const std::string& command);
+
+Result<int> parse_int(const std::string& text, const std::string& what, int lo, int hi);
+Result<double> parse_double(const std::string& text, const std::string& what);
+Result<glm::ivec2> parse_size(const std::string& text);  // "WxH"
+
+// --mode, --max-level, --max-error, --surface/--full, --max-memory
+extern const char* kBuildOptionsHelp;
+void add_build_options(OptionSpec& spec);
+Result<BuildParams> build_params_from(const Args& args);
+
+bool is_mesh_path(const std::string& path);  // .glb / .gltf
+// Loads an .adf, or builds one from a mesh with progress on stderr.
+struct LoadedAdf {
+    Adf adf;
+    BuildStats stats;
+    bool built = false;
+};
+Result<LoadedAdf> load_or_build(const std::string& path, const Args& args, bool progress);
+
+Json adf_json(const Adf& adf);  // the fields of `info --json`
+Json build_stats_json(const BuildStats& stats);
+void print_adf_summary(const Adf& adf);
+void print_build_stats(const BuildStats& stats, const Adf& adf);
+
+// A context for the commands; VKADF_VALIDATION=1 or --validation turns the layer on.
+Result<std::unique_ptr<Context>> make_context(const Args& args);
+
+int fail(const std::string& message);  // prints "vkadf: message", returns 1
+
+int cmd_build(int argc, char** argv);
+int cmd_render(int argc, char** argv);
+int cmd_info(int argc, char** argv);
+int cmd_query(int argc, char** argv);
+int cmd_compare(int argc, char** argv);
+int cmd_bench(int argc, char** argv);
+
+}  // namespace vkadf::cli

@@ -1,0 +1,201 @@
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+
+#include "cli.h"
+#include "util/atomic_file.h"
+#include "vkadf/tracer.h"
+
+namespace vkadf::cli {
+
+namespace {
+
+double percentile(std::vector<double> v, double q) {
+    std::sort(v.begin(), v.end());
+    if (v.empty()) return 0.0;
+    const double pos = q * double(v.size() - 1);
+    const std::size_t lo = std::size_t(std::floor(pos)), hi = std::min(v.size() - 1, lo + 1);
+    return v[lo] + (v[hi] - v[lo]) * (pos - double(lo));
+}
+
+}  // namespace
+
+int cmd_bench(int argc, char** argv) {
+    OptionSpec spec;
+    spec.with_value = {"--size", "--frames", "--warmup", "--modes", "--camera", "--orbit-sweep", "--json", "--fov"};
+    spec.flags = {"--validation"};
+    add_build_options(spec);
+    spec.with_value.erase("--mode");
+    auto parsed = parse_args(argc, argv, 2, spec, "bench");
+    if (!parsed) return fail(parsed.message());
+    const Args& args = parsed.value();
+    if (args.has("--help") || args.positional.empty()) {
+        std::printf("usage: vkadf bench IN.adf|MESH.glb [IN2.adf ...] [options]\n\n"
+                    "Renders offscreen and reports, per reconstruction, the median and p95 frame time from\n"
+                    "GPU timestamps and from the wall clock, Mrays/s, sphere-tracing steps and cells per ray,\n"
+                    "and the ratio to the first mode, all from one run. A mesh is built once per mode; .adf\n"
+                    "files are benchmarked as they are.\n\n"
+                    "options:\n"
+                    "  --modes LIST        with a mesh: comma-separated (default trilinear,pseudo-tricubic)\n"
+                    "  --size WxH          (default 512x512)\n"
+                    "  --frames N          timed frames per mode and view (default 20)\n"
+                    "  --warmup K          untimed frames first (default 3)\n"
+                    "  --camera orbit:AZ,EL,DIST   (default orbit:30,20,1.6)\n"
+                    "  --orbit-sweep N     N views evenly around the model instead of one camera\n"
+                    "  --fov DEG           (default 40)\n"
+                    "  --json OUT.json     also write the results as JSON\n"
+                    "build options, when IN is a mesh (--mode is replaced by --modes):\n%s",
+                    kBuildOptionsHelp);
+        return args.has("--help") ? 0 : 2;
+    }
+    glm::ivec2 size(512, 512);
+    if (args.values.count("--size")) {
+        auto s = parse_size(args.get("--size"));
+        if (!s) return fail(s.message());
+        size = s.value();
+    }
+    auto frames = parse_int(args.get("--frames", "20"), "--frames", 1, 100000);
+    if (!frames) return fail(frames.message());
+    auto warmup = parse_int(args.get("--warmup", "3"), "--warmup", 0, 1000);
+    if (!warmup) return fail(warmup.message());
+    auto orbit = parse_orbit(args.get("--camera", "orbit:30,20,1.6"));
+    if (!orbit) return fail(orbit.message());
+    int sweep = 0;
+    if (args.values.count("--orbit-sweep")) {
+        auto n = parse_int(args.get("--orbit-sweep"), "--orbit-sweep", 1, 360);
+        if (!n) return fail(n.message());
+        sweep = n.value();
+    }
+    double fov = 40.0;
+    if (args.values.count("--fov")) {
+        auto f = parse_double(args.get("--fov"), "--fov");
+        if (!f || !(f.value() > 0 && f.value() < 180)) return fail("--fov must be between 0 and 180 degrees");
+        fov = f.value();
+    }
+
+    // What to benchmark: (label, ADF) pairs, built or loaded up front.
+    std::vector<std::pair<std::string, LoadedAdf>> inputs;
+    for (const std::string& path : args.positional) {
+        if (!is_mesh_path(path)) {
+            auto loaded = load_or_build(path, args, false);
+            if (!loaded) return fail(loaded.message());
+            inputs.emplace_back(to_string(loaded->adf.mode), std::move(loaded.value()));
+            continue;
+        }
+        std::stringstream modes(args.get("--modes", "trilinear,pseudo-tricubic"));
+        for (std::string name; std::getline(modes, name, ',');) {
+            auto mode = parse_mode(name);
+            if (!mode) return fail(mode.message());
+            Args with_mode = args;
+            with_mode.values["--mode"] = name;
+            std::fprintf(stderr, "building %s (%s)...\n", path.c_str(), to_string(mode.value()));
+            auto loaded = load_or_build(path, with_mode, false);
+            if (!loaded) return fail(loaded.message());
+            std::fprintf(stderr, "  %zu cells, %.3f MiB, %.2f s\n", loaded->adf.nodes.size(),
+                         double(gpu_bytes(loaded->adf)) / (1 << 20), loaded->stats.seconds);
+            inputs.emplace_back(to_string(mode.value()), std::move(loaded.value()));
+        }
+    }
+
+    auto context = make_context(args);
+    if (!context) return fail(context.message());
+    Context& ctx = *context.value();
+    auto tracer = Tracer::create(ctx);
+    if (!tracer) return fail(tracer.message());
+    auto renderer = OffscreenRenderer::create(ctx, *tracer.value(), std::uint32_t(size.x), std::uint32_t(size.y));
+    if (!renderer) return fail(renderer.message());
+
+    Json results = Json::array();
+    const double pixels = double(size.x) * size.y;
+    double first_median = 0.0;
+    std::printf("%-16s %9s %9s %9s %9s %9s %10s %9s %9s %9s %7s\n", "mode", "cells", "MiB", "median", "p95",
+                "wall", "Mrays/s", "steps", "max", "cells/ray", "ratio");
+    for (auto& [label, loaded] : inputs) {
+        const Adf& adf = loaded.adf;
+        auto gpu = upload_adf(ctx, adf);
+        if (!gpu) return fail(gpu.message());
+        GpuAdf gpu_adf = gpu.value();
+        std::vector<double> gpu_ms, wall_ms;
+        double steps_sum = 0.0, cells_sum = 0.0, steps_max = 0.0, hits = 0.0, rays = 0.0;
+        const int views = sweep > 0 ? sweep : 1;
+        Status status = success();
+        for (int v = 0; v < views && status; ++v) {
+            Orbit o = orbit.value();
+            if (sweep > 0) o.azimuth_degrees += 360.0f * float(v) / float(sweep);
+            const Camera camera = orbit_camera(o, adf.bbox_min, adf.bbox_max, float(fov));
+            TraceOptions options;
+            options.stats = true;
+            // Statistics from one read-back frame; timings from frames that only render.
+            auto frame = renderer.value()->render(gpu_adf, camera, options, nullptr, true);
+            if (!frame) {
+                status = frame.error();
+                break;
+            }
+            for (std::size_t p = 0; p < frame->stats.size(); ++p) {
+                const double s = frame->stats[p] & 0xFFFF, c = frame->stats[p] >> 16;
+                steps_sum += s;
+                cells_sum += c;
+                steps_max = std::max(steps_max, s);
+                hits += std::isfinite(frame->depth[p]);
+            }
+            rays += pixels;
+            options.stats = false;
+            options.depth = false;
+            options.normal = false;
+            for (int i = 0; i < warmup.value() + frames.value(); ++i) {
+                FrameTiming timing;
+                auto f = renderer.value()->render(gpu_adf, camera, options, &timing, false);
+                if (!f) {
+                    status = f.error();
+                    break;
+                }
+                if (i >= warmup.value()) {
+                    gpu_ms.push_back(timing.gpu_ms);
+                    wall_ms.push_back(timing.wall_ms);
+                }
+            }
+            std::fprintf(stderr, "\r  %s: view %d/%d", label.c_str(), v + 1, views);
+        }
+        std::fprintf(stderr, "\r");
+        destroy_gpu_adf(ctx, gpu_adf);
+        if (!status) return fail(status.message());
+        const double median = percentile(gpu_ms, 0.5), p95 = percentile(gpu_ms, 0.95);
+        if (first_median == 0.0) first_median = median;
+        Json j = adf_json(adf);
+        j["mode"] = label;
+        j["width"] = size.x;
+        j["height"] = size.y;
+        j["frames"] = gpu_ms.size();
+        j["views"] = views;
+        j["median_ms"] = median;
+        j["p95_ms"] = p95;
+        j["wall_median_ms"] = percentile(wall_ms, 0.5);
+        j["wall_p95_ms"] = percentile(wall_ms, 0.95);
+        j["mrays_per_s"] = pixels / (median * 1e3);
+        j["mean_steps"] = steps_sum / rays;
+        j["max_steps"] = steps_max;
+        j["mean_cells"] = cells_sum / rays;
+        j["hit_fraction"] = hits / rays;
+        j["ratio_to_first"] = median / first_median;
+        if (loaded.built) j["build_seconds"] = loaded.stats.seconds;
+        std::printf("%-16s %9zu %9.3f %9.2f %9.2f %9.2f %10.2f %9.1f %9.0f %9.1f %7.2f\n", label.c_str(),
+                    adf.nodes.size(), double(gpu_bytes(adf)) / (1 << 20), median, p95, percentile(wall_ms, 0.5),
+                    pixels / (median * 1e3), steps_sum / rays, steps_max, cells_sum / rays, median / first_median);
+        results.push_back(j);
+    }
+    std::printf("(%dx%d on %s; times in ms from GPU timestamps, %d frames after %d warm-up per view)\n", size.x,
+                size.y, ctx.device_name().c_str(), frames.value(), warmup.value());
+    if (args.values.count("--json")) {
+        Json out{{"device", ctx.device_name()}, {"modes", results}};
+        const std::string text = out.dump(2) + "\n";
+        if (Status s = write_file_atomically(args.get("--json"), std::vector<std::uint8_t>(text.begin(), text.end())); !s)
+            return fail(s.message());
+    }
+    if (ctx.validation_message_count() > 0)
+        return fail(std::to_string(ctx.validation_message_count()) + " Vulkan validation messages");
+    return 0;
+}
+
+}  // namespace vkadf::cli

@@ -1,0 +1,40 @@
+#include <cstdio>
+
+#include "cli.h"
+
+namespace vkadf::cli {
+
+int cmd_build(int argc, char** argv) {
+    OptionSpec spec;
+    spec.with_value = {"-o"};
+    spec.flags = {"--json", "--quiet"};
+    add_build_options(spec);
+    auto args = parse_args(argc, argv, 2, spec, "build");
+    if (!args) return fail(args.message());
+    if (args->has("--help") || args->positional.size() != 1 || !args->values.count("-o")) {
+        std::printf("usage: vkadf build MESH.glb -o OUT.adf [options]\n\n"
+                    "Builds an adaptively sampled distance field of a glTF 2.0 mesh (.glb or .gltf).\n"
+                    "Progress goes to stderr; statistics to stdout (one JSON object with --json).\n\n"
+                    "options:\n%s"
+                    "  --json            print the statistics as one JSON object\n"
+                    "  --quiet           no progress\n",
+                    kBuildOptionsHelp);
+        return args->has("--help") ? 0 : 2;
+    }
+    if (!is_mesh_path(args->positional[0])) return fail("build takes a .glb or .gltf mesh, not '" + args->positional[0] + "'");
+    auto loaded = load_or_build(args->positional[0], args.value(), !args->has("--quiet") && !args->has("--json"));
+    if (!loaded) return fail(loaded.message());
+    if (Status s = save_adf(loaded->adf, args->get("-o")); !s) return fail(s.message());
+    if (args->has("--json")) {
+        Json j = adf_json(loaded->adf);
+        j.update(build_stats_json(loaded->stats));
+        j["output"] = args->get("-o");
+        std::printf("%s\n", j.dump().c_str());
+    } else {
+        print_build_stats(loaded->stats, loaded->adf);
+        std::printf("wrote %s\n", args->get("-o").c_str());
+    }
+    return 0;
+}
+
+}  // namespace vkadf::cli
