@@ -1,4 +1,5 @@
 find_package(GTest REQUIRED)
+find_package(nlohmann_json 3 CONFIG REQUIRED)
 include(GoogleTest)
 
 # One executable per tests/test_*.cpp; every TEST becomes its own CTest test.
@@ -7,7 +8,7 @@ get_filename_component(shared_dir "${CMAKE_SOURCE_DIR}/../shared" ABSOLUTE)
 foreach(source ${test_sources})
   get_filename_component(name "${source}" NAME_WE)
   add_executable(${name} ${source} support.cpp)
-  target_link_libraries(${name} PRIVATE vkadf GTest::gtest GTest::gtest_main Threads::Threads)
+  target_link_libraries(${name} PRIVATE vkadf GTest::gtest GTest::gtest_main Threads::Threads nlohmann_json::nlohmann_json)
   target_include_directories(${name} PRIVATE ${CMAKE_SOURCE_DIR}/engine/src ${CMAKE_SOURCE_DIR} ${CMAKE_CURRENT_SOURCE_DIR})
   target_compile_definitions(${name} PRIVATE
     VKADF_SHARED_DIR="${shared_dir}"

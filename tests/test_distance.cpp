@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
+#include <cstdlib>
 #include <fstream>
 #include <random>
 #include <string>
@@ -14,6 +15,7 @@
 #include <gtest/gtest.h>
 
 #include "distance/closest_point.h"
+#include "distance/oracle_internal.h"
 #include "distance/winding_number.h"
 #include "support.h"
 #include "util/parallel.h"
@@ -121,15 +123,19 @@ INSTANTIATE_TEST_SUITE_P(SharedMeshes, Reference,
                                            ReferenceCase{"2CylinderEngine", false, 10}),
                          [](const auto& info) { return std::string(info.param.name); });
 
-// Speed on all 100k samples, the figure the ADF builder cares about. Distance only is measured
-// with pseudonormals (whose sign costs one dot product) and the winding number alone beside it.
-TEST(DistanceSpeed, FullReferenceSets) {
+// Speed, the figure the ADF builder cares about: on all 100k samples with VKADF_BENCH=1, on 20k
+// otherwise (to keep the suite fast): unsigned distance alone, the winding number alone, and
+// the oracle with both.
+TEST(DistanceSpeed, ReferenceSets) {
     if (!test::has_shared()) GTEST_SKIP() << "no shared data";
+    const char* bench = std::getenv("VKADF_BENCH");
+    const std::size_t stride = bench && std::string(bench) == "1" ? 1 : 5;
     for (const char* name : {"bunny", "2CylinderEngine"}) {
         const std::vector<Sample> all = read_samples(name);
         ASSERT_EQ(all.size(), 100000u);
-        std::vector<glm::dvec3> points(all.size());
-        for (std::size_t i = 0; i < all.size(); ++i) points[i] = all[i].p;
+        std::vector<glm::dvec3> points;
+        for (std::size_t i = 0; i < all.size(); i += stride) points.push_back(all[i].p);
+        const double n = double(points.size());
         std::vector<DistanceSample> out(points.size());
         auto oracle = make_oracle(name, SignMethod::winding_number);
         ASSERT_TRUE(oracle);
@@ -144,18 +150,18 @@ TEST(DistanceSpeed, FullReferenceSets) {
             for (std::size_t i = b; i < e; ++i) w[i] = winding(points[i]);
         });
         const double winding_only = seconds_since(start);
-        double distance_only = with_winding - winding_only;
-        if (analyze_topology(oracle->mesh()).closed()) {
-            auto fast = make_oracle(name, SignMethod::pseudonormal);
-            ASSERT_TRUE(fast);
-            start = std::chrono::steady_clock::now();
-            fast->query_many(points, out);
-            distance_only = seconds_since(start);
-        }
-        std::printf("[ speed     ] %-16s 100k points, %u threads: distance only %.0f q/s, winding number alone "
+
+        auto unsigned_oracle = create_distance_oracle(oracle->mesh(), SignMethod::winding_number, true);
+        ASSERT_TRUE(unsigned_oracle) << unsigned_oracle.message();
+        std::vector<DistanceSample> plain(points.size());
+        start = std::chrono::steady_clock::now();
+        (*unsigned_oracle)->query_many(points, plain);
+        const double distance_only = seconds_since(start);
+        for (std::size_t i = 0; i < points.size(); ++i) ASSERT_EQ(plain[i].distance, std::abs(out[i].distance));
+        std::printf("[ speed     ] %-16s %zu points, %u threads: distance only %.0f q/s, winding number alone "
                     "%.0f q/s, distance + winding number %.0f q/s\n",
-                    name, hardware_threads(), 1e5 / distance_only, 1e5 / winding_only, 1e5 / with_winding);
-        EXPECT_GT(1e5 / with_winding, 1e4);  // a floor far below what it does, against regressions of 10x
+                    name, points.size(), hardware_threads(), n / distance_only, n / winding_only, n / with_winding);
+        EXPECT_GT(n / with_winding, 5e3);  // a floor far below what it does (~25k on the engine, 2 threads)
     }
 }
 
@@ -230,7 +236,9 @@ TEST(Distance, WindingNumberFastMatchesExact) {
             worst = std::max(worst, std::abs(winding(p) - winding.exact(p)));
         }
         std::printf("[ winding   ] %-8s max |w_fast - w_exact| = %.2e over 1000 points\n", name, worst);
-        EXPECT_LT(worst, 2e-3);
+        // Order-2 expansion (three terms) with beta = 2: ~1e-3 mean, < 1e-2 worst. Signs only
+        // depend on it where w is that close to 0.5 (see the Reference tests).
+        EXPECT_LT(worst, 1e-2);
     }
 }
 

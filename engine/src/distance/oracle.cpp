@@ -8,6 +8,7 @@
 
 #include "distance/closest_point.h"
 #include "distance/embree_scene.h"
+#include "distance/oracle_internal.h"
 #include "distance/winding_number.h"
 #include "util/parallel.h"
 #include "vkadf/distance.h"
@@ -27,11 +28,11 @@ namespace {
 
 class EmbreeOracle final : public DistanceOracle {
 public:
-    EmbreeOracle(Mesh mesh, EmbreeScene scene, SignMethod method)
+    EmbreeOracle(Mesh mesh, EmbreeScene scene, SignMethod method, bool unsigned_only)
         : mesh_(std::move(mesh)), scene_(std::move(scene)), method_(method) {
         positions_.reserve(mesh_.positions.size());
         for (const glm::vec3& p : mesh_.positions) positions_.emplace_back(p);
-        diag_ = glm::length(glm::dvec3(mesh_.bbox_max - mesh_.bbox_min));
+        if (unsigned_only) return;
         if (method_ == SignMethod::pseudonormal) pseudonormals_.emplace(mesh_);
         else winding_.emplace(mesh_);
     }
@@ -43,14 +44,10 @@ public:
         query.y = static_cast<float>(p.y);
         query.z = static_cast<float>(p.z);
         query.time = 0.0f;
-        query.radius = getenv("SEED") ? float(atof(getenv("SEED")) * diag_) : std::numeric_limits<float>::infinity();
+        query.radius = std::numeric_limits<float>::infinity();
         RTCPointQueryContext context;
         rtcInitPointQueryContext(&context);
         rtcPointQuery(scene_.scene(), &query, &context, &EmbreeOracle::visit, &state);
-        if (!std::isfinite(state.best.distance2)) {
-            query.radius = std::numeric_limits<float>::infinity();
-            rtcPointQuery(scene_.scene(), &query, &context, &EmbreeOracle::visit, &state);
-        }
 
         DistanceSample out;
         out.closest = state.best.point;
@@ -61,7 +58,7 @@ public:
         if (pseudonormals_) {
             normal = pseudonormals_->normal(state.triangle, state.best.feature, state.best.index);
             sign = glm::dot(away, normal) < 0.0 ? -1.0 : 1.0;
-        } else {
+        } else if (winding_) {
             sign = (*winding_)(p) >= 0.5 ? -1.0 : 1.0;
         }
         out.distance = sign * distance;
@@ -121,7 +118,6 @@ private:
     std::vector<glm::dvec3> positions_;  // mesh_ positions in double for the exact distance
     EmbreeScene scene_;
     SignMethod method_;
-    double diag_ = 0.0;
     std::optional<Pseudonormals> pseudonormals_;
     std::optional<WindingNumber> winding_;
 };
@@ -129,6 +125,10 @@ private:
 }  // namespace
 
 Result<std::unique_ptr<DistanceOracle>> DistanceOracle::create(const Mesh& mesh, SignMethod sign) {
+    return create_distance_oracle(mesh, sign, false);
+}
+
+Result<std::unique_ptr<DistanceOracle>> create_distance_oracle(const Mesh& mesh, SignMethod sign, bool unsigned_only) {
     auto scene = EmbreeScene::create(mesh, false, "distance oracle");
     if (!scene) return scene.error();
     const MeshTopology topology = analyze_topology(mesh);
@@ -142,7 +142,7 @@ Result<std::unique_ptr<DistanceOracle>> DistanceOracle::create(const Mesh& mesh,
                      std::to_string(topology.nonmanifold_edges) +
                      " non-manifold edges; use SignMethod::winding_number (or automatic)"};
     }
-    return std::unique_ptr<DistanceOracle>(new EmbreeOracle(mesh, std::move(scene.value()), sign));
+    return std::unique_ptr<DistanceOracle>(new EmbreeOracle(mesh, std::move(scene.value()), sign, unsigned_only));
 }
 
 }  // namespace vkadf

@@ -1,0 +1,145 @@
+// The vkadf command line as a user meets it: help on every command, clear errors with a
+// non-zero exit code for bad input, no partial or clobbered output, and the main jobs working.
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "support.h"
+
+namespace fs = std::filesystem;
+
+namespace {
+
+struct CliRun {
+    int status;
+    std::string output;  // stdout and stderr
+};
+
+CliRun run_vkadf(const std::string& arguments) {
+    const std::string command = std::string(VKADF_CLI) + " " + arguments + " 2>&1";
+    FILE* pipe = popen(command.c_str(), "r");
+    std::string output;
+    char buffer[4096];
+    while (pipe && fgets(buffer, sizeof buffer, pipe)) output += buffer;
+    const int status = pipe ? pclose(pipe) : -1;
+    return {WIFEXITED(status) ? WEXITSTATUS(status) : 128, output};
+}
+
+std::string read_file(const std::string& path) {
+    std::ifstream f(path, std::ios::binary);
+    std::stringstream s;
+    s << f.rdbuf();
+    return s.str();
+}
+
+// Files in a directory (temporary files left behind would show up here).
+std::size_t file_count(const std::string& dir) {
+    std::size_t n = 0;
+    for (auto& e : fs::directory_iterator(dir)) n += e.is_regular_file();
+    return n;
+}
+
+}  // namespace
+
+TEST(Cli, EveryCommandHasHelp) {
+    for (const char* command : {"build", "render", "info", "query", "compare", "bench"}) {
+        const CliRun r = run_vkadf(std::string(command) + " --help");
+        EXPECT_EQ(r.status, 0) << command;
+        EXPECT_NE(r.output.find("usage: vkadf " + std::string(command)), std::string::npos) << r.output;
+    }
+    EXPECT_EQ(run_vkadf("--help").status, 0);
+    EXPECT_NE(run_vkadf("--version").output.find("vkadf "), std::string::npos);
+    EXPECT_NE(run_vkadf("frobnicate").status, 0);
+}
+
+TEST(Cli, AbsurdParametersAreRefusedClearlyAndWriteNothing) {
+    const std::string dir = vkadf::test::temp_dir();
+    const std::string mesh = vkadf::test::sample_mesh();
+    struct Case {
+        std::string args, expect;
+    };
+    const std::vector<Case> cases = {
+        {"build " + mesh + " -o " + dir + "/a.adf --max-level 30", "max-level"},
+        {"build " + mesh + " -o " + dir + "/a.adf --max-level 0", "max-level"},
+        {"build " + mesh + " -o " + dir + "/a.adf --max-error 0", "max error"},
+        {"build " + mesh + " -o " + dir + "/a.adf --max-error nan", "--max-error"},
+        {"build " + mesh + " -o " + dir + "/a.adf --mode cubic", "unknown reconstruction"},
+        {"build " + mesh + " -o " + dir + "/a.adf --surface --full", "exclude"},
+        {"build " + dir + "/missing.glb -o " + dir + "/a.adf", "missing.glb"},
+        {"render " + mesh + " -o " + dir + "/a.png --camera orbit:nan,0,1", "orbit"},
+        {"render " + mesh + " -o " + dir + "/a.png --camera orbit:30,20", "orbit"},
+        {"render " + mesh + " -o " + dir + "/a.png --fov 0", "fov"},
+        {"render " + mesh + " -o " + dir + "/a.png --fov 180", "fov"},
+        {"render " + mesh + " -o " + dir + "/a.png --size 0x0", "width"},
+        {"render " + mesh + " -o " + dir + "/a.png --size 100000x100000", "width"},
+        {"render " + mesh + " -o " + dir + "/a.png --bogus", "unknown option"},
+        {"info " + mesh, "not a .adf"},
+        {"query " + dir + "/none.adf --points " + dir + "/none.bin", "none.adf"},
+    };
+    for (const Case& c : cases) {
+        const CliRun r = run_vkadf(c.args);
+        EXPECT_NE(r.status, 0) << c.args;
+        EXPECT_NE(r.output.find(c.expect), std::string::npos) << c.args << "\n" << r.output;
+        EXPECT_EQ(r.output.find("terminate"), std::string::npos) << r.output;
+    }
+    EXPECT_EQ(file_count(dir), 0u) << "a failed command left a file behind";
+}
+
+TEST(Cli, BuildInfoQueryRenderEndToEnd) {
+    const std::string dir = vkadf::test::temp_dir();
+    const std::string adf = dir + "/bunny.adf";
+    CliRun r = run_vkadf("build " + vkadf::test::sample_mesh() + " -o " + adf + " --max-level 7 --json");
+    ASSERT_EQ(r.status, 0) << r.output;
+    const auto built = nlohmann::json::parse(r.output);
+    for (const char* key : {"cells", "leaves", "max_level", "mode", "bytes", "root_min", "root_size", "build_seconds"})
+        EXPECT_TRUE(built.contains(key)) << key;
+    EXPECT_EQ(built["mode"], "pseudo-tricubic");
+    EXPECT_EQ(built["max_level"], 7);
+
+    r = run_vkadf("info " + adf + " --json");
+    ASSERT_EQ(r.status, 0) << r.output;
+    const auto info = nlohmann::json::parse(r.output);
+    EXPECT_EQ(info["cells"], built["cells"]);
+    EXPECT_EQ(info["bytes"], built["bytes"]);
+
+    if (vkadf::test::has_shared()) {
+        r = run_vkadf("query " + adf + " --points " + vkadf::test::shared_dir() + "/reference/bunny.samples.bin --json --out " +
+                  dir + "/d.bin");
+        ASSERT_EQ(r.status, 0) << r.output;
+        const auto q = nlohmann::json::parse(r.output);
+        EXPECT_EQ(q["points"], 100000);
+        EXPECT_EQ(fs::file_size(dir + "/d.bin"), 400000u);
+        // Near the surface the error stays within a small multiple of the promise (the 27
+        // test points do not see everything between them: DESIGN.md).
+        EXPECT_LT(double(q["near_surface"]["p99"]), 1.5 * double(q["max_error_promised"]));
+    }
+
+    r = run_vkadf("render " + adf + " -o " + dir + "/b.png --depth " + dir + "/b.exr --size 96x64 --validation");
+    ASSERT_EQ(r.status, 0) << r.output;
+    EXPECT_NE(r.output.find("frame time"), std::string::npos) << r.output;
+    EXPECT_GT(fs::file_size(dir + "/b.png"), 1000u);
+    EXPECT_TRUE(fs::exists(dir + "/b.exr"));
+}
+
+TEST(Cli, AFailedRunKeepsAnExistingOutput) {
+    const std::string dir = vkadf::test::temp_dir();
+    const std::string keep = dir + "/keep.png";
+    std::ofstream(keep) << "precious";
+    const CliRun r = run_vkadf("render " + vkadf::test::sample_mesh() + " -o " + keep + " --camera orbit:0,90,0");
+    EXPECT_NE(r.status, 0);
+    EXPECT_EQ(read_file(keep), "precious");
+    EXPECT_EQ(file_count(dir), 1u);
+}
+
+TEST(Cli, HostileAdfIsRefused) {
+    const std::string dir = vkadf::test::temp_dir();
+    std::ofstream(dir + "/junk.adf") << "VKADF\r\n\x1a not really an ADF";
+    const CliRun r = run_vkadf("render " + dir + "/junk.adf -o " + dir + "/x.png");
+    EXPECT_NE(r.status, 0);
+    EXPECT_NE(r.output.find("junk.adf"), std::string::npos) << r.output;
+    EXPECT_FALSE(fs::exists(dir + "/x.png"));
+}
