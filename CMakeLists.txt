@@ -37,3 +37,8 @@ if(VKADF_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
 endif()
+
+option(VKADF_FUZZ "Build the libFuzzer targets in fuzz/ (clang only; see scripts/fuzz.sh)" OFF)
+if(VKADF_FUZZ)
+  add_subdirectory(fuzz)
+endif()

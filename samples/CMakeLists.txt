@@ -1,1 +1,6 @@
-# samples: the viewer and the embedding sample live here (issue 5)
+# samples: the viewer (needs GLFW; skipped without it).
+if(TARGET glfw)
+  add_subdirectory(viewer)
+else()
+  message(STATUS "vkadf: GLFW not found (libglfw3-dev): vkadf-viewer is not built")
+endif()

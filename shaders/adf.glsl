@@ -66,17 +66,35 @@ struct Cell {
     vec4 m[8];
 };
 
+vec4 corner_texel(uint s, uint k) {
+    return texelFetch(corner_image, texel_coord(MODE == MODE_TRICUBIC ? 2u * s + k : s), 0);
+}
+
+// Written out corner by corner (no loop): see the note on reconstruct().
 Cell load_cell(uint leaf) {
     Cell cell;
-    for (uint c = 0u; c < 8u; ++c) {
-        uint s = leaf_corners[leaf * CORNERS_PER_LEAF + c];
-        if (MODE == MODE_TRICUBIC) {
-            cell.v[c] = texelFetch(corner_image, texel_coord(2u * s), 0);
-            cell.m[c] = texelFetch(corner_image, texel_coord(2u * s + 1u), 0);
-        } else {
-            cell.v[c] = texelFetch(corner_image, texel_coord(s), 0);
-            cell.m[c] = vec4(0.0);
-        }
+    uint base = leaf * CORNERS_PER_LEAF;
+    uvec4 s0 = uvec4(leaf_corners[base + 0u], leaf_corners[base + 1u], leaf_corners[base + 2u], leaf_corners[base + 3u]);
+    uvec4 s1 = uvec4(leaf_corners[base + 4u], leaf_corners[base + 5u], leaf_corners[base + 6u], leaf_corners[base + 7u]);
+    cell.v[0] = corner_texel(s0.x, 0u);
+    cell.v[1] = corner_texel(s0.y, 0u);
+    cell.v[2] = corner_texel(s0.z, 0u);
+    cell.v[3] = corner_texel(s0.w, 0u);
+    cell.v[4] = corner_texel(s1.x, 0u);
+    cell.v[5] = corner_texel(s1.y, 0u);
+    cell.v[6] = corner_texel(s1.z, 0u);
+    cell.v[7] = corner_texel(s1.w, 0u);
+    if (MODE == MODE_TRICUBIC) {
+        cell.m[0] = corner_texel(s0.x, 1u);
+        cell.m[1] = corner_texel(s0.y, 1u);
+        cell.m[2] = corner_texel(s0.z, 1u);
+        cell.m[3] = corner_texel(s0.w, 1u);
+        cell.m[4] = corner_texel(s1.x, 1u);
+        cell.m[5] = corner_texel(s1.y, 1u);
+        cell.m[6] = corner_texel(s1.z, 1u);
+        cell.m[7] = corner_texel(s1.w, 1u);
+    } else {
+        cell.m[0] = cell.m[1] = cell.m[2] = cell.m[3] = cell.m[4] = cell.m[5] = cell.m[6] = cell.m[7] = vec4(0.0);
     }
     return cell;
 }

@@ -25,43 +25,59 @@ vec4 hermite_step(vec4 p0, vec4 p1, vec4 m0, vec4 m1, float s, int axis) {
     return r;
 }
 
-// Returns (value, gradient) in root units; uvw in [0,1]^3, h the cell side.
+// Steps 1-4 for one x-edge between corners a = (0,j,k) and b = (1,j,k). The derivatives the
+// later steps need are carried along: Gy, Gz (and Gyz for tricubic).
+struct EdgeX {
+    vec4 F, Gy, Gz, Gyz;
+};
+
+EdgeX x_edge(vec4 a, vec4 b, vec4 ma, vec4 mb, float u, float h) {
+    EdgeX e;
+    if (MODE == MODE_TRILINEAR) {
+        e.F = lerp_step(constant_dual(a.x), constant_dual(b.x), u, 0);
+        e.Gy = e.Gz = e.Gyz = vec4(0.0);
+    } else {
+        e.F = hermite_step(constant_dual(a.x), constant_dual(b.x), constant_dual(h * a.y), constant_dual(h * b.y), u, 0);
+        if (MODE == MODE_PSEUDO_TRICUBIC) {
+            e.Gy = lerp_step(constant_dual(a.z), constant_dual(b.z), u, 0);
+            e.Gz = lerp_step(constant_dual(a.w), constant_dual(b.w), u, 0);
+            e.Gyz = vec4(0.0);
+        } else {
+            e.Gy = hermite_step(constant_dual(a.z), constant_dual(b.z), constant_dual(h * ma.x), constant_dual(h * mb.x), u, 0);
+            e.Gz = hermite_step(constant_dual(a.w), constant_dual(b.w), constant_dual(h * ma.y), constant_dual(h * mb.y), u, 0);
+            e.Gyz = hermite_step(constant_dual(ma.z), constant_dual(mb.z), constant_dual(h * ma.w), constant_dual(h * mb.w), u, 0);
+        }
+    }
+    return e;
+}
+
+// Steps 5-6 for one k: the two x-edges j = 0 and j = 1. Returns F in .F and Gz in .Gz.
+EdgeX y_step(EdgeX e0, EdgeX e1, float v, float h) {
+    EdgeX r;
+    r.Gy = r.Gyz = vec4(0.0);
+    if (MODE == MODE_TRILINEAR) {
+        r.F = lerp_step(e0.F, e1.F, v, 1);
+        r.Gz = vec4(0.0);
+    } else {
+        r.F = hermite_step(e0.F, e1.F, h * e0.Gy, h * e1.Gy, v, 1);
+        r.Gz = MODE == MODE_PSEUDO_TRICUBIC ? lerp_step(e0.Gz, e1.Gz, v, 1)
+                                            : hermite_step(e0.Gz, e1.Gz, h * e0.Gyz, h * e1.Gyz, v, 1);
+    }
+    return r;
+}
+
+// Returns (value, gradient) in root units; uvw in [0,1]^3, h the cell side. Written out
+// without loops or dynamic indexing so that the compiler keeps everything in registers
+// (lavapipe spills indexed local arrays to memory, which cost 4x in frame time).
 vec4 reconstruct(Cell c, vec3 uvw, float h) {
-    vec4 F_x[4], Gy_x[4], Gz_x[4], Gyz_x[4];  // index j + 2k
-    for (int e = 0; e < 4; ++e) {
-        int a = 2 * e, b = a + 1;  // corners (0,j,k) and (1,j,k)
-        if (MODE == MODE_TRILINEAR) {
-            F_x[e] = lerp_step(constant_dual(c.v[a].x), constant_dual(c.v[b].x), uvw.x, 0);
-        } else {
-            F_x[e] = hermite_step(constant_dual(c.v[a].x), constant_dual(c.v[b].x),
-                                  constant_dual(h * c.v[a].y), constant_dual(h * c.v[b].y), uvw.x, 0);
-            if (MODE == MODE_PSEUDO_TRICUBIC) {
-                Gy_x[e] = lerp_step(constant_dual(c.v[a].z), constant_dual(c.v[b].z), uvw.x, 0);
-                Gz_x[e] = lerp_step(constant_dual(c.v[a].w), constant_dual(c.v[b].w), uvw.x, 0);
-            } else {
-                Gy_x[e] = hermite_step(constant_dual(c.v[a].z), constant_dual(c.v[b].z),
-                                       constant_dual(h * c.m[a].x), constant_dual(h * c.m[b].x), uvw.x, 0);
-                Gz_x[e] = hermite_step(constant_dual(c.v[a].w), constant_dual(c.v[b].w),
-                                       constant_dual(h * c.m[a].y), constant_dual(h * c.m[b].y), uvw.x, 0);
-                Gyz_x[e] = hermite_step(constant_dual(c.m[a].z), constant_dual(c.m[b].z),
-                                        constant_dual(h * c.m[a].w), constant_dual(h * c.m[b].w), uvw.x, 0);
-            }
-        }
-    }
-    vec4 F_y[2], Gz_y[2];
-    for (int k = 0; k < 2; ++k) {
-        int e0 = 2 * k, e1 = e0 + 1;  // edges (j=0,k) and (j=1,k)
-        if (MODE == MODE_TRILINEAR) {
-            F_y[k] = lerp_step(F_x[e0], F_x[e1], uvw.y, 1);
-        } else {
-            F_y[k] = hermite_step(F_x[e0], F_x[e1], h * Gy_x[e0], h * Gy_x[e1], uvw.y, 1);
-            Gz_y[k] = MODE == MODE_PSEUDO_TRICUBIC
-                          ? lerp_step(Gz_x[e0], Gz_x[e1], uvw.y, 1)
-                          : hermite_step(Gz_x[e0], Gz_x[e1], h * Gyz_x[e0], h * Gyz_x[e1], uvw.y, 1);
-        }
-    }
-    vec4 F = MODE == MODE_TRILINEAR ? lerp_step(F_y[0], F_y[1], uvw.z, 2)
-                                    : hermite_step(F_y[0], F_y[1], h * Gz_y[0], h * Gz_y[1], uvw.z, 2);
+    EdgeX x00 = x_edge(c.v[0], c.v[1], c.m[0], c.m[1], uvw.x, h);  // j = 0, k = 0
+    EdgeX x10 = x_edge(c.v[2], c.v[3], c.m[2], c.m[3], uvw.x, h);  // j = 1, k = 0
+    EdgeX x01 = x_edge(c.v[4], c.v[5], c.m[4], c.m[5], uvw.x, h);  // j = 0, k = 1
+    EdgeX x11 = x_edge(c.v[6], c.v[7], c.m[6], c.m[7], uvw.x, h);  // j = 1, k = 1
+    EdgeX y0 = y_step(x00, x10, uvw.y, h);
+    EdgeX y1 = y_step(x01, x11, uvw.y, h);
+    vec4 F = MODE == MODE_TRILINEAR ? lerp_step(y0.F, y1.F, uvw.z, 2)
+                                    : hermite_step(y0.F, y1.F, h * y0.Gz, h * y1.Gz, uvw.z, 2);
     return vec4(F.x, F.yzw / h);
 }
 

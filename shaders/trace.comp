@@ -26,18 +26,10 @@ struct Hit {
     uint cells;
 };
 
-// Newton steps on g(t) = F(o + t d) for the final hit, kept within [t_lo, t_hi].
-float refine(vec3 o, vec3 d, float t, float t_lo, float t_hi) {
-    for (int i = 0; i < 3; ++i) {
-        Leaf leaf;
-        vec4 f = sample_field(o + t * d, leaf);
-        float slope = dot(f.yzw, d);
-        if (abs(slope) < 1e-3) break;
-        t = clamp(t - f.x / slope, t_lo, t_hi);
-    }
-    return t;
-}
-
+// A note on cost: lavapipe runs 8 rays in lock-step and executes both sides of every branch
+// under a mask, so what matters is the code inside the loops, not what the average ray takes.
+// The loops therefore only walk cells and step; the hit is refined and shaded once, after them,
+// with the cell that was loaded last (Newton steps on the local reconstruction).
 Hit trace(vec3 o, vec3 d) {
     Hit h;
     h.hit = false;
@@ -60,36 +52,48 @@ Hit trace(vec3 o, vec3 d) {
     const uint max_steps = params.size.z;
     const float nudge = 1e-6;  // past a cell face, so the next lookup lands in the next cell
     float t_prev = t;
+    Leaf leaf;
+    Cell cell;
 
     for (uint iteration = 0u; iteration < 4u * max_steps && h.steps < max_steps; ++iteration) {
         if (t > t_leave) break;
-        Leaf leaf = find_leaf(o + t * d);
+        leaf = find_leaf(o + t * d);
         h.cells++;
         vec3 cell_min = leaf.origin * leaf.size;
         vec3 ca = (cell_min - o) * inv, cb = (cell_min + vec3(leaf.size) - o) * inv;
         vec3 cf = max(ca, cb);
         float t_exit = min(min(cf.x, cf.y), cf.z);
         if (leaf.type == NODE_LEAF_SURFACE) {
-            Cell cell = load_cell(leaf.leaf);
+            cell = load_cell(leaf.leaf);
             while (h.steps < max_steps) {
-                vec4 f = reconstruct(cell, cell_uvw(leaf, o + t * d), leaf.size);
+                float f = reconstruct(cell, cell_uvw(leaf, o + t * d), leaf.size).x;
                 h.steps++;
-                if (f.x < eps) {
+                if (f < eps) {
                     h.hit = true;
-                    h.t = refine(o, d, t, t_prev, t + eps);
-                    Leaf at;
-                    vec4 g = sample_field(o + h.t * d, at);
-                    h.normal = normalize(g.yzw);
-                    h.level = at.level;
-                    return h;
+                    break;
                 }
                 t_prev = t;
-                t += f.x * step_scale;
+                t += f * step_scale;
                 if (t >= t_exit) break;
             }
         }
+        if (h.hit) break;
         t = max(t, t_exit) + nudge;
     }
+    if (!h.hit) return h;
+
+    // Newton steps on g(t) = F(o + t d) within [t_prev, t + eps], on the hit cell.
+    float t_lo = t_prev, t_hi = t + eps;
+    vec4 f = vec4(0.0);
+    for (int i = 0; i < 3; ++i) {
+        f = reconstruct(cell, cell_uvw(leaf, o + t * d), leaf.size);
+        float slope = dot(f.yzw, d);
+        if (abs(slope) > 1e-3) t = clamp(t - f.x / slope, t_lo, t_hi);
+    }
+    f = reconstruct(cell, cell_uvw(leaf, o + t * d), leaf.size);
+    h.t = t;
+    h.normal = normalize(f.yzw);
+    h.level = leaf.level;
     return h;
 }
 

@@ -84,7 +84,9 @@ TEST_P(Reference, AgreesWithExactDistances) {
     ASSERT_EQ(all.size(), 100000u);
     std::vector<glm::dvec3> points;
     std::vector<double> reference;
-    for (std::size_t i = 0; i < all.size(); i += c.stride) {
+    const char* bench = std::getenv("VKADF_BENCH");  // =1: all 100k points
+    const std::size_t stride = bench && std::string(bench) == "1" ? 1 : c.stride;
+    for (std::size_t i = 0; i < all.size(); i += stride) {
         points.push_back(all[i].p);
         reference.push_back(all[i].d);
     }

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstring>
+#include <fstream>
 #include <random>
 #include <string>
 #include <vector>
@@ -215,6 +216,24 @@ TEST(Mesh, EngineTopologyMatchesManifest) {
     EXPECT_EQ(topology.boundary_edges, 19349u);
     EXPECT_EQ(topology.nonmanifold_edges, 11813u);
     EXPECT_EQ(topology.degenerate_triangles, 11160u);
+}
+
+TEST(Mesh, GltfWithExternalBufferFile) {
+    // A .gltf on disk finds its .bin beside it, whatever the working directory.
+    const Gltf g = tetra_file("\"translation\":[0,0,7]");
+    const std::string dir = test::temp_dir();
+    std::ofstream(dir + "/tetra.bin", std::ios::binary)
+        .write(reinterpret_cast<const char*>(g.bin.data()), static_cast<std::streamsize>(g.bin.size()));
+    std::ofstream(dir + "/tetra.gltf") << g.json(",\"uri\":\"tetra.bin\"");
+    auto mesh = load_gltf(dir + "/tetra.gltf");
+    ASSERT_TRUE(mesh) << mesh.message();
+    EXPECT_EQ(mesh->triangles.size(), 4u);
+    expect_near(mesh->bbox_min, {0, 0, 7});
+    // In memory the same file may not reach out to the disk.
+    const std::string json = g.json(",\"uri\":\"tetra.bin\"");
+    auto refused = load_gltf_from_memory(reinterpret_cast<const std::uint8_t*>(json.data()), json.size(), "mem.gltf");
+    ASSERT_FALSE(refused);
+    EXPECT_NE(refused.message().find("tetra.bin"), std::string::npos) << refused.message();
 }
 
 TEST(Mesh, MissingFileFails) {

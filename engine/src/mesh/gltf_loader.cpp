@@ -81,20 +81,22 @@ Result<View> accessor_view(const tinygltf::Model& model, int index, int want_typ
                         tinygltf::GetNumComponentsInType(accessor.type);
     if (stride <= 0 || stride < element)
         return fail(name, label + " has an invalid byteStride " + std::to_string(view.byteStride));
-    // Bounds in 128-bit-safe form: all terms are sizes far below 2^63, products checked by division.
+    // Bounds without overflow: every term is first checked to be below 2^62, so sums of two
+    // cannot wrap; the product is checked by division.
     const std::size_t count = accessor.count;
     if (count == 0) return View{nullptr, static_cast<std::size_t>(stride), 0, accessor.componentType};
     const std::size_t max_size = std::numeric_limits<std::size_t>::max() / 4;
-    if (count > max_size / static_cast<std::size_t>(stride))
-        return fail(name, label + " has an absurd count " + std::to_string(count));
+    if (count > max_size / static_cast<std::size_t>(stride) || accessor.byteOffset > max_size ||
+        view.byteOffset > max_size || view.byteLength > max_size)
+        return fail(name, label + " is out of bounds: its count, byteOffset or bufferView size is absurdly large");
     const std::size_t span = accessor.byteOffset + (count - 1) * static_cast<std::size_t>(stride) + element;
-    if (accessor.byteOffset > max_size || span > view.byteLength)
+    if (span > view.byteLength)
         return fail(name, label + " is out of bounds: byteOffset " + std::to_string(accessor.byteOffset) +
                               " + " + std::to_string(count) + " elements of stride " + std::to_string(stride) +
                               " needs " + std::to_string(span) + " bytes, but bufferView " +
                               std::to_string(accessor.bufferView) + " has byteLength " +
                               std::to_string(view.byteLength));
-    if (view.byteOffset > max_size || view.byteOffset + view.byteLength > buffer.data.size())
+    if (view.byteOffset + view.byteLength > buffer.data.size())
         return fail(name, "bufferView " + std::to_string(accessor.bufferView) + " (byteOffset " +
                               std::to_string(view.byteOffset) + ", byteLength " + std::to_string(view.byteLength) +
                               ") is out of bounds of buffer " + std::to_string(view.buffer) + " (" +

@@ -1,0 +1,21 @@
+# libFuzzer targets (configure with -DVKADF_FUZZ=ON and clang; scripts/fuzz.sh does both).
+# The library is instrumented too (coverage + ASan + UBSan), or the fuzzer would be blind inside
+# the parser and validator it is meant to explore.
+if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+  message(FATAL_ERROR "VKADF_FUZZ needs clang (libFuzzer): configure with "
+                      "-DCMAKE_CXX_COMPILER=clang++-14, or run scripts/fuzz.sh")
+endif()
+if(VKADF_SANITIZE)
+  message(FATAL_ERROR "VKADF_FUZZ already enables ASan and UBSan; leave VKADF_SANITIZE off")
+endif()
+
+set(fuzz_flags -fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined
+               -fno-omit-frame-pointer -g)
+target_compile_options(vkadf PRIVATE ${fuzz_flags})
+
+foreach(name fuzz_adf fuzz_gltf)
+  add_executable(${name} ${name}.cpp)
+  target_link_libraries(${name} PRIVATE vkadf ZLIB::ZLIB)
+  target_compile_options(${name} PRIVATE ${fuzz_flags})
+  target_link_options(${name} PRIVATE -fsanitize=fuzzer,address,undefined)
+endforeach()

@@ -1,0 +1,727 @@
+// vkadf-viewer: a GLFW window that sphere-traces an ADF every frame.
+//
+// The viewer embeds vkadf the way a host renderer would: it owns the window, the swapchain and
+// the images the tracer writes; each frame it records Tracer::record into its own command
+// buffer, then blits the colour image into the acquired swapchain image and presents it.
+// With --frames N it renders N frames and exits (with --screenshot it first reads back what it
+// presented last): that is how the tests drive it under Xvfb.
+#include <algorithm>
+#include <array>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <map>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#define GLFW_INCLUDE_VULKAN
+#include <GLFW/glfw3.h>
+
+#include "gpu/resources.h"
+#include "swapchain.h"
+#include "vkadf/adf.h"
+#include "vkadf/camera.h"
+#include "vkadf/distance.h"
+#include "vkadf/gpu.h"
+#include "vkadf/image.h"
+#include "vkadf/mesh.h"
+#include "vkadf/tracer.h"
+
+namespace viewer {
+namespace {
+
+using namespace vkadf;
+
+constexpr const char* kUsage =
+    "usage: vkadf-viewer IN.glb|IN.adf [options]\n\n"
+    "Opens a window and sphere-traces the ADF (a mesh is built first) every frame.\n\n"
+    "options:\n"
+    "  --size WxH              window size (default 640x480)\n"
+    "  --camera orbit:AZ,EL,DIST  start camera (default orbit:30,20,1.6)\n"
+    "  --mode M                reconstruction: pseudo-tricubic (default), trilinear, tricubic\n"
+    "                          (an .adf shows its own mode)\n"
+    "  --max-level N           deepest octree level when building from a mesh (default 8)\n"
+    "  --max-error E           max error relative to the root side (default 0.001)\n"
+    "  --frames N              render N frames, then exit\n"
+    "  --screenshot OUT.png    with --frames: save the last presented frame\n"
+    "  --validation            Vulkan validation layer (with synchronization validation)\n"
+    "  --help                  this text\n\n"
+    "keys: drag = rotate, scroll = zoom, right-drag = pan, F = frame the model,\n"
+    "      1/2/3 = trilinear/pseudo-tricubic/tricubic, N/L/S/V = normals/level/steps/shaded view,\n"
+    "      P = screenshot (vkadf-screenshot-N.png), Esc = quit\n";
+
+constexpr int kFramesInFlight = 2;
+constexpr float kFov = 40.0f;
+
+struct Options {
+    std::string input;
+    int width = 640, height = 480;
+    Orbit orbit;
+    std::optional<Mode> mode;
+    BuildParams build;
+    int frames = 0;  // 0: until the window closes
+    std::string screenshot;
+    bool validation = false;
+};
+
+int fail(const std::string& message) {
+    std::fprintf(stderr, "vkadf-viewer: %s\n", message.c_str());
+    return 1;
+}
+
+Result<Options> parse_options(int argc, char** argv) {
+    Options o;
+    for (int i = 1; i < argc; ++i) {
+        const std::string a = argv[i];
+        auto value = [&]() -> Result<std::string> {
+            if (i + 1 >= argc) return Error{a + " needs a value (see --help)"};
+            return std::string(argv[++i]);
+        };
+        if (a == "--help" || a == "-h") return Error{"help"};
+        if (a == "--validation") {
+            o.validation = true;
+            continue;
+        }
+        if (a.rfind("--", 0) != 0) {
+            if (!o.input.empty()) return Error{"more than one input ('" + o.input + "' and '" + a + "')"};
+            o.input = a;
+            continue;
+        }
+        auto v = value();
+        if (!v) return v.error();
+        const std::string& text = v.value();
+        char* end = nullptr;
+        if (a == "--size") {
+            int w = 0, h = 0;
+            char x = 0, extra = 0;
+            if (std::sscanf(text.c_str(), "%d%c%d%c", &w, &x, &h, &extra) != 3 || x != 'x' || w < 1 || h < 1 ||
+                w > 16384 || h > 16384)
+                return Error{"--size '" + text + "' is not WxH with sides 1..16384 (e.g. 640x480)"};
+            o.width = w;
+            o.height = h;
+        } else if (a == "--camera") {
+            auto orbit = parse_orbit(text);
+            if (!orbit) return orbit.error();
+            o.orbit = orbit.value();
+        } else if (a == "--mode") {
+            auto mode = parse_mode(text);
+            if (!mode) return mode.error();
+            o.mode = mode.value();
+        } else if (a == "--max-level") {
+            const long n = std::strtol(text.c_str(), &end, 10);
+            if (*end || n < kMinLevel || n > kMaxLevel)
+                return Error{"--max-level '" + text + "' must be an integer " + std::to_string(kMinLevel) + ".." +
+                             std::to_string(kMaxLevel)};
+            o.build.max_level = int(n);
+        } else if (a == "--max-error") {
+            const double e = std::strtod(text.c_str(), &end);
+            if (*end || !(e > 0.0)) return Error{"--max-error '" + text + "' must be a number > 0 (e.g. 1e-3)"};
+            o.build.max_error = e;
+        } else if (a == "--frames") {
+            const long n = std::strtol(text.c_str(), &end, 10);
+            if (*end || n < 1 || n > 1000000) return Error{"--frames '" + text + "' must be an integer >= 1"};
+            o.frames = int(n);
+        } else if (a == "--screenshot") {
+            o.screenshot = text;
+        } else {
+            return Error{"unknown option '" + a + "' (see --help)"};
+        }
+    }
+    if (o.input.empty()) return Error{"no input: give a .glb/.gltf mesh or an .adf file (see --help)"};
+    if (!o.screenshot.empty() && o.frames == 0)
+        return Error{"--screenshot needs --frames N (interactively, press P)"};
+    return o;
+}
+
+bool is_mesh_path(const std::string& path) {
+    std::string ext = std::filesystem::path(path).extension().string();
+    std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return char(std::tolower(c)); });
+    return ext == ".glb" || ext == ".gltf";
+}
+
+// The images one frame in flight writes, with their command buffer and sync objects.
+struct FrameSlot {
+    VkCommandBuffer cmd = VK_NULL_HANDLE;
+    VkSemaphore acquired = VK_NULL_HANDLE;
+    VkFence done = VK_NULL_HANDLE;
+    VkQueryPool queries = VK_NULL_HANDLE;
+    bool timed = false;  // queries hold this slot's last frame
+    GpuImage colour, depth, normal, stats;
+    TraceBinding binding;
+};
+
+class Viewer {
+public:
+    ~Viewer() { shutdown(); }
+    int run(const Options& options);
+
+private:
+    Status init_window_and_device();
+    Status load_input();
+    Result<Mode> ensure_mode(Mode mode);  // builds/uploads on demand
+    Status create_frame_resources();
+    Status create_targets();  // per slot, at the swapchain size, bound to the current ADF
+    void destroy_targets();
+    Status recreate_swapchain();
+    Status draw_frame(bool read_back, std::vector<std::uint8_t>* pixels);
+    Camera camera() const;
+    void handle_input();
+    void update_title(double frame_ms);
+    void shutdown();
+
+    static void on_key(GLFWwindow* window, int key, int scancode, int action, int mods);
+    static void on_scroll(GLFWwindow* window, double dx, double dy);
+
+    Options options_;
+    GLFWwindow* window_ = nullptr;
+    bool glfw_ready_ = false;
+    std::unique_ptr<Context> context_;
+    VkSurfaceKHR surface_ = VK_NULL_HANDLE;
+    Swapchain swapchain_;
+    bool swapchain_dirty_ = false;
+    VkCommandPool pool_ = VK_NULL_HANDLE;
+    std::array<FrameSlot, kFramesInFlight> slots_;
+    std::uint64_t frame_index_ = 0;
+    HostBuffer readback_;
+    std::unique_ptr<Tracer> tracer_;
+
+    // The model: one GpuAdf per reconstruction built so far; the mesh kept for building more.
+    std::optional<Mesh> mesh_;
+    std::unique_ptr<DistanceOracle> oracle_;
+    std::map<Mode, GpuAdf> adfs_;
+    Mode mode_ = Mode::pseudo_tricubic;
+    glm::vec3 bbox_min_{0.0f}, bbox_max_{0.0f};
+
+    // Interaction.
+    Orbit orbit_;
+    glm::vec3 pan_{0.0f};
+    TraceOptions trace_;
+    double last_x_ = 0.0, last_y_ = 0.0;
+    std::optional<Mode> wanted_mode_;
+    bool want_screenshot_ = false;
+    int screenshots_ = 0;
+    double title_ms_sum_ = 0.0;
+    int title_frames_ = 0;
+    std::chrono::steady_clock::time_point title_time_ = std::chrono::steady_clock::now();
+};
+
+Status Viewer::init_window_and_device() {
+    if (!glfwInit()) {
+        const char* description = nullptr;
+        glfwGetError(&description);
+        return Error{std::string("no display: run under xvfb-run or set DISPLAY (glfwInit: ") +
+                     (description ? description : "unknown error") + ")"};
+    }
+    glfw_ready_ = true;
+    if (!glfwVulkanSupported())
+        return Error{"no Vulkan loader or driver found by GLFW: install a Vulkan driver (e.g. mesa-vulkan-drivers)"};
+
+    ContextCreateInfo info;
+    std::uint32_t count = 0;
+    const char** extensions = glfwGetRequiredInstanceExtensions(&count);
+    if (!extensions) return Error{"GLFW knows no Vulkan surface extension for this display"};
+    info.instance_extensions.assign(extensions, extensions + count);
+    info.device_extensions.push_back(VK_KHR_SWAPCHAIN_EXTENSION_NAME);
+    info.validation = options_.validation;
+    if (info.validation)
+        info.on_validation_message = [](const std::string& m) { std::fprintf(stderr, "validation: %s\n", m.c_str()); };
+    auto context = Context::create(info);
+    if (!context) return Error{"no Vulkan device: " + context.message()};
+    context_ = std::move(context.value());
+
+    glfwWindowHint(GLFW_CLIENT_API, GLFW_NO_API);
+    glfwWindowHint(GLFW_RESIZABLE, GLFW_TRUE);
+    window_ = glfwCreateWindow(options_.width, options_.height, "vkadf-viewer", nullptr, nullptr);
+    if (!window_) {
+        const char* description = nullptr;
+        glfwGetError(&description);
+        return Error{std::string("could not open a window: ") + (description ? description : "unknown error")};
+    }
+    glfwSetWindowUserPointer(window_, this);
+    glfwSetKeyCallback(window_, on_key);
+    glfwSetScrollCallback(window_, on_scroll);
+    if (Status s = vk_check(glfwCreateWindowSurface(context_->instance(), window_, nullptr, &surface_),
+                            "glfwCreateWindowSurface");
+        !s)
+        return s;
+    VkBool32 supported = VK_FALSE;
+    vkGetPhysicalDeviceSurfaceSupportKHR(context_->physical_device(), context_->queue_family(), surface_, &supported);
+    if (!supported)
+        return Error{"the device '" + context_->device_name() + "' cannot present to this window from its queue family " +
+                     std::to_string(context_->queue_family())};
+    return success();
+}
+
+Status Viewer::load_input() {
+    const std::string& path = options_.input;
+    if (is_mesh_path(path)) {
+        auto mesh = load_gltf(path);
+        if (!mesh) return mesh.error();
+        mesh_ = std::move(mesh.value());
+        auto oracle = DistanceOracle::create(*mesh_);
+        if (!oracle) return oracle.error();
+        oracle_ = std::move(oracle.value());
+        bbox_min_ = mesh_->bbox_min;
+        bbox_max_ = mesh_->bbox_max;
+        auto mode = ensure_mode(options_.mode.value_or(Mode::pseudo_tricubic));
+        if (!mode) return mode.error();
+        mode_ = mode.value();
+        return success();
+    }
+    auto adf = load_adf(path);
+    if (!adf) return adf.error();
+    if (options_.mode && *options_.mode != adf->mode)
+        return Error{"--mode " + std::string(to_string(*options_.mode)) + " does not match '" + path + "', which holds a " +
+                     to_string(adf->mode) + " ADF (give the mesh to build other modes)"};
+    auto gpu = upload_adf(*context_, adf.value());
+    if (!gpu) return gpu.error();
+    mode_ = adf->mode;
+    adfs_[mode_] = gpu.value();
+    bbox_min_ = adf->bbox_min;
+    bbox_max_ = adf->bbox_max;
+    return success();
+}
+
+Result<Mode> Viewer::ensure_mode(Mode mode) {
+    if (adfs_.count(mode)) return mode;
+    if (!oracle_)
+        return Error{std::string("this .adf holds only ") + to_string(mode_) + "; open the mesh to switch modes"};
+    BuildParams params = options_.build;
+    params.mode = mode;
+    params.progress = [mode](const BuildProgress& p) {
+        std::printf("\rbuilding %s ADF: level %d, %zu cells (%.1f s)   ", to_string(mode), p.level, p.cells_so_far,
+                    p.seconds);
+        std::fflush(stdout);
+    };
+    BuildStats stats;
+    auto adf = build_adf(*oracle_, params, &stats);
+    std::printf("\n");
+    if (!adf) return adf.error();
+    std::printf("built %s ADF: %zu leaves, %zu corners, %.1f MiB, %.2f s\n", to_string(mode), stats.leaves,
+                stats.corners, double(stats.bytes) / (1024.0 * 1024.0), stats.seconds);
+    std::fflush(stdout);
+    auto gpu = upload_adf(*context_, adf.value());
+    if (!gpu) return gpu.error();
+    adfs_[mode] = gpu.value();
+    return mode;
+}
+
+Status Viewer::create_frame_resources() {
+    VkDevice device = context_->device();
+    VkCommandPoolCreateInfo pool{};
+    pool.sType = VK_STRUCTURE_TYPE_COMMAND_POOL_CREATE_INFO;
+    pool.flags = VK_COMMAND_POOL_CREATE_RESET_COMMAND_BUFFER_BIT;
+    pool.queueFamilyIndex = context_->queue_family();
+    if (Status s = vk_check(vkCreateCommandPool(device, &pool, context_->allocator(), &pool_), "vkCreateCommandPool");
+        !s)
+        return s;
+    for (FrameSlot& slot : slots_) {
+        VkCommandBufferAllocateInfo alloc{};
+        alloc.sType = VK_STRUCTURE_TYPE_COMMAND_BUFFER_ALLOCATE_INFO;
+        alloc.commandPool = pool_;
+        alloc.level = VK_COMMAND_BUFFER_LEVEL_PRIMARY;
+        alloc.commandBufferCount = 1;
+        if (Status s = vk_check(vkAllocateCommandBuffers(device, &alloc, &slot.cmd), "vkAllocateCommandBuffers"); !s)
+            return s;
+        VkSemaphoreCreateInfo si{};
+        si.sType = VK_STRUCTURE_TYPE_SEMAPHORE_CREATE_INFO;
+        if (Status s = vk_check(vkCreateSemaphore(device, &si, context_->allocator(), &slot.acquired),
+                                "vkCreateSemaphore (image acquired)");
+            !s)
+            return s;
+        VkFenceCreateInfo fi{};
+        fi.sType = VK_STRUCTURE_TYPE_FENCE_CREATE_INFO;
+        fi.flags = VK_FENCE_CREATE_SIGNALED_BIT;  // the first wait returns at once
+        if (Status s = vk_check(vkCreateFence(device, &fi, context_->allocator(), &slot.done), "vkCreateFence"); !s)
+            return s;
+        if (context_->timestamp_valid_bits() > 0) {
+            VkQueryPoolCreateInfo qi{};
+            qi.sType = VK_STRUCTURE_TYPE_QUERY_POOL_CREATE_INFO;
+            qi.queryType = VK_QUERY_TYPE_TIMESTAMP;
+            qi.queryCount = 2;
+            if (Status s = vk_check(vkCreateQueryPool(device, &qi, context_->allocator(), &slot.queries),
+                                    "vkCreateQueryPool");
+                !s)
+                return s;
+        }
+    }
+    return success();
+}
+
+Status Viewer::create_targets() {
+    const VkExtent3D extent{swapchain_.extent.width, swapchain_.extent.height, 1};
+    const GpuAdf& adf = adfs_.at(mode_);
+    for (FrameSlot& slot : slots_) {
+        struct Target {
+            GpuImage* image;
+            VkFormat format;
+            VkImageUsageFlags usage;
+            const char* what;
+        };
+        for (const Target& t :
+             {Target{&slot.colour, VK_FORMAT_R8G8B8A8_UNORM, VK_IMAGE_USAGE_STORAGE_BIT | VK_IMAGE_USAGE_TRANSFER_SRC_BIT,
+                     "colour image"},
+              Target{&slot.depth, VK_FORMAT_R32_SFLOAT, VK_IMAGE_USAGE_STORAGE_BIT, "depth image"},
+              Target{&slot.normal, VK_FORMAT_R32G32B32A32_SFLOAT, VK_IMAGE_USAGE_STORAGE_BIT, "normal image"},
+              Target{&slot.stats, VK_FORMAT_R32_UINT, VK_IMAGE_USAGE_STORAGE_BIT, "statistics image"}}) {
+            auto image = create_image(*context_, VK_IMAGE_TYPE_2D, t.format, extent, t.usage, t.what);
+            if (!image) return image.error();
+            *t.image = image.value();
+        }
+        auto binding = tracer_->bind(adf, {slot.colour.view, slot.depth.view, slot.normal.view, slot.stats.view,
+                                           extent.width, extent.height});
+        if (!binding) return binding.error();
+        slot.binding = binding.value();
+    }
+    // A read-back buffer for screenshots of the swapchain image (4 bytes per texel).
+    destroy_host_buffer(*context_, readback_);
+    auto buffer = create_host_buffer(*context_, VkDeviceSize(extent.width) * extent.height * 4,
+                                     VK_BUFFER_USAGE_TRANSFER_DST_BIT, "screenshot buffer");
+    if (!buffer) return buffer.error();
+    readback_ = buffer.value();
+    return success();
+}
+
+void Viewer::destroy_targets() {
+    for (FrameSlot& slot : slots_) {
+        if (slot.binding.set) tracer_->unbind(slot.binding);
+        slot.binding = TraceBinding{};
+        for (GpuImage* image : {&slot.colour, &slot.depth, &slot.normal, &slot.stats}) destroy_image(*context_, *image);
+    }
+}
+
+Status Viewer::recreate_swapchain() {
+    // Minimised: a 0x0 framebuffer has no swapchain; wait until the window is back.
+    int width = 0, height = 0;
+    glfwGetFramebufferSize(window_, &width, &height);
+    while ((width == 0 || height == 0) && !glfwWindowShouldClose(window_)) {
+        glfwWaitEvents();
+        glfwGetFramebufferSize(window_, &width, &height);
+    }
+    if (width == 0 || height == 0) return success();  // closing
+    vkDeviceWaitIdle(context_->device());
+    destroy_targets();
+    Swapchain fresh;
+    Status s = create_swapchain(*context_, surface_, {std::uint32_t(width), std::uint32_t(height)}, swapchain_.handle,
+                                fresh);
+    destroy_swapchain(*context_, swapchain_);
+    if (!s) return s;
+    swapchain_ = std::move(fresh);
+    swapchain_dirty_ = false;
+    if (swapchain_.format != VK_FORMAT_R8G8B8A8_UNORM) {
+        // Different channel order: a blit converts, if the device can blit these formats.
+        VkFormatProperties src{}, dst{};
+        vkGetPhysicalDeviceFormatProperties(context_->physical_device(), VK_FORMAT_R8G8B8A8_UNORM, &src);
+        vkGetPhysicalDeviceFormatProperties(context_->physical_device(), swapchain_.format, &dst);
+        if (!(src.optimalTilingFeatures & VK_FORMAT_FEATURE_BLIT_SRC_BIT) ||
+            !(dst.optimalTilingFeatures & VK_FORMAT_FEATURE_BLIT_DST_BIT))
+            return Error{"the device cannot blit R8G8B8A8_UNORM into the swapchain's format"};
+    }
+    for (FrameSlot& slot : slots_) slot.timed = false;
+    return create_targets();
+}
+
+Camera Viewer::camera() const {
+    Camera c = orbit_camera(orbit_, bbox_min_, bbox_max_, kFov);
+    c.eye += pan_;
+    c.target += pan_;
+    return c;
+}
+
+void Viewer::on_key(GLFWwindow* window, int key, int, int action, int) {
+    if (action != GLFW_PRESS) return;
+    auto* v = static_cast<Viewer*>(glfwGetWindowUserPointer(window));
+    switch (key) {
+        case GLFW_KEY_1: v->wanted_mode_ = Mode::trilinear; break;
+        case GLFW_KEY_2: v->wanted_mode_ = Mode::pseudo_tricubic; break;
+        case GLFW_KEY_3: v->wanted_mode_ = Mode::tricubic; break;
+        case GLFW_KEY_N: v->trace_.view = View::normals; break;
+        case GLFW_KEY_L: v->trace_.view = View::level_heatmap; break;
+        case GLFW_KEY_S: v->trace_.view = View::steps_heatmap; break;
+        case GLFW_KEY_V: v->trace_.view = View::shaded; break;
+        case GLFW_KEY_F:
+            v->orbit_ = v->options_.orbit;
+            v->pan_ = glm::vec3(0.0f);
+            break;
+        case GLFW_KEY_P: v->want_screenshot_ = true; break;
+        case GLFW_KEY_ESCAPE: glfwSetWindowShouldClose(window, GLFW_TRUE); break;
+        default: break;
+    }
+}
+
+void Viewer::on_scroll(GLFWwindow* window, double, double dy) {
+    auto* v = static_cast<Viewer*>(glfwGetWindowUserPointer(window));
+    v->orbit_.distance = std::clamp(v->orbit_.distance * float(std::pow(0.9, dy)), 0.05f, 50.0f);
+}
+
+void Viewer::handle_input() {
+    double x = 0.0, y = 0.0;
+    glfwGetCursorPos(window_, &x, &y);
+    const double dx = x - last_x_, dy = y - last_y_;
+    last_x_ = x;
+    last_y_ = y;
+    if (glfwGetMouseButton(window_, GLFW_MOUSE_BUTTON_LEFT) == GLFW_PRESS) {
+        orbit_.azimuth_degrees -= float(dx) * 0.4f;
+        orbit_.elevation_degrees = std::clamp(orbit_.elevation_degrees + float(dy) * 0.4f, -89.0f, 89.0f);
+    }
+    if (glfwGetMouseButton(window_, GLFW_MOUSE_BUTTON_RIGHT) == GLFW_PRESS) {
+        // Move the target in the view plane so the model follows the cursor.
+        const Camera c = camera();
+        const RayFrame f = ray_frame(c, int(swapchain_.extent.width), int(swapchain_.extent.height));
+        const float world_per_pixel =
+            2.0f * glm::length(c.eye - c.target) * f.tan_half_fov / float(std::max(1u, swapchain_.extent.height));
+        pan_ += (-float(dx) * f.right + float(dy) * f.up) * world_per_pixel;
+    }
+}
+
+void Viewer::update_title(double frame_ms) {
+    title_ms_sum_ += frame_ms;
+    ++title_frames_;
+    const auto now = std::chrono::steady_clock::now();
+    if (now - title_time_ < std::chrono::milliseconds(250)) return;
+    const double ms = title_ms_sum_ / title_frames_;
+    const double rays = double(swapchain_.extent.width) * swapchain_.extent.height;
+    static const char* kViews[] = {"shaded", "normals", "level heat map", "steps heat map"};
+    char title[256];
+    std::snprintf(title, sizeof(title), "vkadf-viewer - %s - %s, %s - %.2f ms (%s), %.1f Mrays/s",
+                  std::filesystem::path(options_.input).filename().string().c_str(), to_string(mode_),
+                  kViews[std::uint32_t(trace_.view)], ms, slots_[0].queries ? "GPU" : "wall", rays / (ms * 1e3));
+    glfwSetWindowTitle(window_, title);
+    title_ms_sum_ = 0.0;
+    title_frames_ = 0;
+    title_time_ = now;
+}
+
+// One frame: trace into this slot's images, blit into the acquired swapchain image, present.
+// read_back copies the swapchain image (what is presented) into `pixels` as RGBA8.
+Status Viewer::draw_frame(bool read_back, std::vector<std::uint8_t>* pixels) {
+    VkDevice device = context_->device();
+    FrameSlot& slot = slots_[frame_index_ % kFramesInFlight];
+    const auto start = std::chrono::steady_clock::now();
+    if (Status s = vk_check(vkWaitForFences(device, 1, &slot.done, VK_TRUE, UINT64_MAX), "vkWaitForFences"); !s)
+        return s;
+    double frame_ms = -1.0;
+    if (slot.timed) {
+        std::uint64_t stamps[2] = {};
+        if (vkGetQueryPoolResults(device, slot.queries, 0, 2, sizeof(stamps), stamps, sizeof(std::uint64_t),
+                                  VK_QUERY_RESULT_64_BIT) == VK_SUCCESS) {
+            const std::uint32_t bits = context_->timestamp_valid_bits();
+            const std::uint64_t mask = bits >= 64 ? ~0ull : ((1ull << bits) - 1);
+            frame_ms = double((stamps[1] - stamps[0]) & mask) * context_->properties().limits.timestampPeriod * 1e-6;
+        }
+    }
+
+    std::uint32_t image_index = 0;
+    VkResult acquired = vkAcquireNextImageKHR(device, swapchain_.handle, UINT64_MAX, slot.acquired, VK_NULL_HANDLE,
+                                              &image_index);
+    if (acquired == VK_ERROR_OUT_OF_DATE_KHR) return recreate_swapchain();  // this frame is skipped
+    if (acquired == VK_SUBOPTIMAL_KHR) swapchain_dirty_ = true;             // still presentable: recreate after
+    else if (Status s = vk_check(acquired, "vkAcquireNextImageKHR"); !s) return s;
+    if (read_back && !swapchain_.readable)
+        return Error{"this surface's swapchain images cannot be read (no TRANSFER_SRC usage): no screenshot"};
+    vkResetFences(device, 1, &slot.done);
+
+    VkCommandBuffer cmd = slot.cmd;
+    vkResetCommandBuffer(cmd, 0);
+    VkCommandBufferBeginInfo begin{};
+    begin.sType = VK_STRUCTURE_TYPE_COMMAND_BUFFER_BEGIN_INFO;
+    begin.flags = VK_COMMAND_BUFFER_USAGE_ONE_TIME_SUBMIT_BIT;
+    vkBeginCommandBuffer(cmd, &begin);
+
+    // Every target pixel is rewritten, so old contents are discarded; the source stages order
+    // this frame after the slot's previous dispatch and blit.
+    const ImageUse before{VK_IMAGE_LAYOUT_UNDEFINED, VK_PIPELINE_STAGE_TRANSFER_BIT | VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT,
+                          0};
+    for (GpuImage* image : {&slot.colour, &slot.depth, &slot.normal, &slot.stats})
+        image_barrier(cmd, image->image, before, kImageComputeStorageWrite);
+    if (slot.queries) {
+        vkCmdResetQueryPool(cmd, slot.queries, 0, 2);
+        vkCmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, slot.queries, 0);
+    }
+    Status recorded = tracer_->record(cmd, slot.binding, adfs_.at(mode_), camera(), trace_);
+    if (slot.queries) vkCmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_BOTTOM_OF_PIPE_BIT, slot.queries, 1);
+
+    // Colour: compute write -> transfer read. Swapchain image: (acquire, waited for at the
+    // transfer stage by the submit) -> transfer write; its old contents are not needed.
+    image_barrier(cmd, slot.colour.image, kImageComputeStorageWrite, kImageTransferSrc);
+    VkImage target = swapchain_.images[image_index];
+    image_barrier(cmd, target, {VK_IMAGE_LAYOUT_UNDEFINED, VK_PIPELINE_STAGE_TRANSFER_BIT, 0}, kImageTransferDst);
+    const VkExtent2D e = swapchain_.extent;
+    if (swapchain_.format == VK_FORMAT_R8G8B8A8_UNORM) {
+        VkImageCopy region{};
+        region.srcSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 0, 1};
+        region.dstSubresource = region.srcSubresource;
+        region.extent = {e.width, e.height, 1};
+        vkCmdCopyImage(cmd, slot.colour.image, VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, target,
+                       VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, 1, &region);
+    } else {
+        // Same size, so the blit only reorders channels (RGBA -> BGRA): no filtering happens.
+        VkImageBlit region{};
+        region.srcSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 0, 1};
+        region.dstSubresource = region.srcSubresource;
+        region.srcOffsets[1] = {std::int32_t(e.width), std::int32_t(e.height), 1};
+        region.dstOffsets[1] = region.srcOffsets[1];
+        vkCmdBlitImage(cmd, slot.colour.image, VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, target,
+                       VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, 1, &region, VK_FILTER_NEAREST);
+    }
+    const ImageUse present{VK_IMAGE_LAYOUT_PRESENT_SRC_KHR, VK_PIPELINE_STAGE_BOTTOM_OF_PIPE_BIT, 0};
+    if (read_back) {
+        image_barrier(cmd, target, kImageTransferDst, kImageTransferSrc);
+        VkBufferImageCopy copy{};
+        copy.imageSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 0, 1};
+        copy.imageExtent = {e.width, e.height, 1};
+        vkCmdCopyImageToBuffer(cmd, target, VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, readback_.buffer.buffer, 1, &copy);
+        buffer_barrier(cmd, readback_.buffer.buffer, VK_PIPELINE_STAGE_TRANSFER_BIT, VK_ACCESS_TRANSFER_WRITE_BIT,
+                       VK_PIPELINE_STAGE_HOST_BIT, VK_ACCESS_HOST_READ_BIT);
+        image_barrier(cmd, target, kImageTransferSrc, present);
+    } else {
+        image_barrier(cmd, target, kImageTransferDst, present);
+    }
+    if (Status s = vk_check(vkEndCommandBuffer(cmd), "vkEndCommandBuffer"); !s) return s;
+    if (!recorded) return recorded;  // after End, so the command buffer is not left recording
+
+    const VkPipelineStageFlags wait_stage = VK_PIPELINE_STAGE_TRANSFER_BIT;
+    VkSubmitInfo submit{};
+    submit.sType = VK_STRUCTURE_TYPE_SUBMIT_INFO;
+    submit.waitSemaphoreCount = 1;
+    submit.pWaitSemaphores = &slot.acquired;
+    submit.pWaitDstStageMask = &wait_stage;
+    submit.commandBufferCount = 1;
+    submit.pCommandBuffers = &cmd;
+    submit.signalSemaphoreCount = 1;
+    submit.pSignalSemaphores = &swapchain_.render_finished[image_index];
+    if (Status s = vk_check(vkQueueSubmit(context_->queue(), 1, &submit, slot.done), "vkQueueSubmit"); !s) return s;
+    slot.timed = slot.queries != VK_NULL_HANDLE;
+    ++frame_index_;
+
+    VkPresentInfoKHR info{};
+    info.sType = VK_STRUCTURE_TYPE_PRESENT_INFO_KHR;
+    info.waitSemaphoreCount = 1;
+    info.pWaitSemaphores = &swapchain_.render_finished[image_index];
+    info.swapchainCount = 1;
+    info.pSwapchains = &swapchain_.handle;
+    info.pImageIndices = &image_index;
+    const VkResult presented = vkQueuePresentKHR(context_->queue(), &info);
+
+    if (read_back) {
+        if (Status s = vk_check(vkWaitForFences(device, 1, &slot.done, VK_TRUE, UINT64_MAX), "vkWaitForFences"); !s)
+            return s;
+        const std::size_t count = std::size_t(e.width) * e.height;
+        const auto* src = static_cast<const std::uint8_t*>(readback_.mapped);
+        pixels->assign(src, src + count * 4);
+        if (swapchain_.format == VK_FORMAT_B8G8R8A8_UNORM)
+            for (std::size_t i = 0; i < count; ++i) std::swap((*pixels)[4 * i], (*pixels)[4 * i + 2]);
+    }
+    if (frame_ms < 0.0)  // no timestamps (yet): the host's time for the frame
+        frame_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+    update_title(frame_ms);
+
+    if (presented == VK_ERROR_OUT_OF_DATE_KHR || presented == VK_SUBOPTIMAL_KHR || swapchain_dirty_)
+        return recreate_swapchain();
+    return vk_check(presented, "vkQueuePresentKHR");
+}
+
+int Viewer::run(const Options& options) {
+    options_ = options;
+    orbit_ = options.orbit;
+    trace_.stats = true;  // the steps heat map needs it; the same options as `vkadf render`
+    if (Status s = init_window_and_device(); !s) return fail(s.message());
+    auto tracer = Tracer::create(*context_);
+    if (!tracer) return fail(tracer.message());
+    tracer_ = std::move(tracer.value());
+    if (Status s = load_input(); !s) return fail(s.message());
+    if (Status s = create_frame_resources(); !s) return fail(s.message());
+    if (Status s = recreate_swapchain(); !s) return fail(s.message());
+    glfwGetCursorPos(window_, &last_x_, &last_y_);
+
+    for (int frame = 0; !glfwWindowShouldClose(window_); ++frame) {
+        if (options_.frames > 0 && frame >= options_.frames) break;
+        glfwPollEvents();
+        handle_input();
+        if (wanted_mode_ && *wanted_mode_ != mode_) {
+            const Mode wanted = *wanted_mode_;
+            vkDeviceWaitIdle(context_->device());  // the bindings are in use until then
+            auto mode = ensure_mode(wanted);
+            if (!mode) {
+                std::printf("%s\n", mode.message().c_str());
+            } else {
+                destroy_targets();
+                mode_ = mode.value();
+                if (Status s = create_targets(); !s) return fail(s.message());
+            }
+        }
+        wanted_mode_.reset();
+        if (!swapchain_.handle) continue;  // closed while minimised
+
+        const bool last = options_.frames > 0 && frame + 1 == options_.frames;
+        const bool read_back = (last && !options_.screenshot.empty()) || want_screenshot_;
+        std::vector<std::uint8_t> pixels;
+        if (Status s = draw_frame(read_back, &pixels); !s) return fail(s.message());
+        if (last && read_back && pixels.empty()) {
+            --frame;  // the swapchain was out of date and the frame skipped: draw it again
+            continue;
+        }
+        if (read_back && !pixels.empty()) {
+            std::string path = options_.screenshot;
+            if (want_screenshot_) path = "vkadf-screenshot-" + std::to_string(++screenshots_) + ".png";
+            want_screenshot_ = false;
+            const VkExtent2D e = swapchain_.extent;  // unchanged: a recreate happens after the copy
+            if (Status s = write_png(path, int(e.width), int(e.height), pixels); !s) return fail(s.message());
+            std::printf("wrote %s (%ux%u)\n", path.c_str(), e.width, e.height);
+            std::fflush(stdout);
+        }
+    }
+    vkDeviceWaitIdle(context_->device());
+    const std::size_t messages = context_->validation_message_count();
+    shutdown();
+    if (messages > 0) return fail(std::to_string(messages) + " Vulkan validation messages (see above)");
+    return 0;
+}
+
+void Viewer::shutdown() {
+    if (context_) {
+        vkDeviceWaitIdle(context_->device());
+        if (tracer_) destroy_targets();
+        destroy_host_buffer(*context_, readback_);
+        destroy_swapchain(*context_, swapchain_);
+        VkDevice device = context_->device();
+        for (FrameSlot& slot : slots_) {
+            if (slot.acquired) vkDestroySemaphore(device, slot.acquired, context_->allocator());
+            if (slot.done) vkDestroyFence(device, slot.done, context_->allocator());
+            if (slot.queries) vkDestroyQueryPool(device, slot.queries, context_->allocator());
+            slot = FrameSlot{};
+        }
+        if (pool_) vkDestroyCommandPool(device, pool_, context_->allocator());
+        pool_ = VK_NULL_HANDLE;
+        for (auto& [mode, adf] : adfs_) destroy_gpu_adf(*context_, adf);
+        adfs_.clear();
+        tracer_.reset();
+        if (surface_) vkDestroySurfaceKHR(context_->instance(), surface_, nullptr);
+        surface_ = VK_NULL_HANDLE;
+        context_.reset();
+    }
+    if (window_) glfwDestroyWindow(window_);
+    window_ = nullptr;
+    if (glfw_ready_) glfwTerminate();
+    glfw_ready_ = false;
+}
+
+}  // namespace
+}  // namespace viewer
+
+int main(int argc, char** argv) {
+    auto options = viewer::parse_options(argc, argv);
+    if (!options) {
+        if (options.message() == "help") {
+            std::printf("%s", viewer::kUsage);
+            return 0;
+        }
+        return viewer::fail(options.message());
+    }
+    viewer::Viewer app;
+    return app.run(options.value());
+}
