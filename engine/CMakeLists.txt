@@ -35,3 +35,25 @@ target_link_libraries(vkadf
   PRIVATE vkadf_shader_headers TinyGLTF::TinyGLTF embree PkgConfig::OIIO ZLIB::ZLIB Threads::Threads)
 target_compile_options(vkadf PRIVATE -Wall -Wextra)
 target_compile_definitions(vkadf PUBLIC VKADF_VERSION="${PROJECT_VERSION}")
+
+# ---- Install and CMake package (owner: packaging; see cmake/vkadfConfig.cmake.in) --------
+# `cmake --install build --prefix P` gives P/include/vkadf, P/lib/libvkadf.a and
+# P/lib/cmake/vkadf, so that find_package(vkadf CONFIG REQUIRED) yields vkadf::vkadf.
+# vkadf is static, so its private dependencies are link dependencies of consumers: the
+# package config finds them again. vkadf_shader_headers (SPIR-V headers, build-tree include
+# paths only) must be in the export set because vkadf links it; exported, it is empty.
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
+install(TARGETS vkadf vkadf_shader_headers EXPORT vkadfTargets
+  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(DIRECTORY include/vkadf DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+set(VKADF_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/vkadf)
+install(EXPORT vkadfTargets NAMESPACE vkadf:: DESTINATION ${VKADF_CMAKE_DIR})
+configure_package_config_file(${PROJECT_SOURCE_DIR}/cmake/vkadfConfig.cmake.in
+  ${CMAKE_CURRENT_BINARY_DIR}/vkadfConfig.cmake INSTALL_DESTINATION ${VKADF_CMAKE_DIR})
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/vkadfConfigVersion.cmake
+  VERSION ${PROJECT_VERSION} COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/vkadfConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/vkadfConfigVersion.cmake
+  DESTINATION ${VKADF_CMAKE_DIR})
+# ---- end of install block ----------------------------------------------------------------

@@ -6,3 +6,7 @@ set_target_properties(vkadf_cli PROPERTIES OUTPUT_NAME vkadf RUNTIME_OUTPUT_DIRE
 target_link_libraries(vkadf_cli PRIVATE vkadf nlohmann_json::nlohmann_json)
 target_include_directories(vkadf_cli PRIVATE ${CMAKE_SOURCE_DIR}/engine/src)
 target_compile_options(vkadf_cli PRIVATE -Wall -Wextra)
+
+# ---- Install (owner: packaging) ----------------------------------------------------------
+install(TARGETS vkadf_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+# ---- end of install block ----------------------------------------------------------------

@@ -28,21 +28,41 @@ Result<Frame> load_render(const std::string& depth_path, const std::string& norm
 
 int cmd_compare(int argc, char** argv) {
     OptionSpec spec;
-    spec.with_value = {"--normal-a", "--normal-b", "--diag", "--heatmap", "--heatmap-scale"};
+    spec.with_value = {"--normal-a", "--normal-b", "--diag", "--diag-of", "--heatmap", "--heatmap-scale"};
     spec.flags = {"--json"};
     auto args = parse_args(argc, argv, 2, spec, "compare");
     if (!args) return fail(args.message());
-    if (args->has("--help") || args->positional.size() != 2 || !args->values.count("--diag")) {
-        std::printf("usage: vkadf compare A.depth.exr B.depth.exr --diag D [--normal-a A.exr --normal-b B.exr]\n"
+    if (args->has("--help") || args->positional.size() != 2 || (!args->values.count("--diag") && !args->values.count("--diag-of"))) {
+        std::printf("usage: vkadf compare A.depth.exr B.depth.exr --diag D|--diag-of IN.adf|MESH.glb\n"
+                    "                     [--normal-a A.exr --normal-b B.exr]\n"
                     "                     [--json] [--heatmap ERR.png [--heatmap-scale S]]\n\n"
                     "Compares render A with reference B (bench/CONVENTIONS.md): hit/miss disagreement,\n"
                     "median and p99 of |t - t_ref| / diag, mean and p99 normal angle (degrees).\n"
-                    "  --diag D          the mesh's bbox diagonal (vkadf info prints the bbox)\n"
+                    "  --diag D          the mesh's bbox diagonal\n"
+                    "  --diag-of FILE    take the diagonal from an .adf's or a mesh's bbox\n"
                     "  --heatmap ERR.png per-pixel |t - t_ref| / diag as a heat map, full scale at S\n"
                     "                    (default 2e-3); hit/miss disagreements are white\n");
         return args->has("--help") ? 0 : 2;
     }
-    auto diag = parse_double(args->get("--diag"), "--diag");
+    Result<double> diag = 0.0;
+    if (args->values.count("--diag-of")) {
+        const std::string source = args->get("--diag-of");
+        glm::vec3 lo, hi;
+        if (is_mesh_path(source)) {
+            auto mesh = load_gltf(source);
+            if (!mesh) return fail(mesh.message());
+            lo = mesh->bbox_min;
+            hi = mesh->bbox_max;
+        } else {
+            auto adf = load_adf(source);
+            if (!adf) return fail(adf.message());
+            lo = adf->bbox_min;
+            hi = adf->bbox_max;
+        }
+        diag = double(glm::length(hi - lo));
+    } else {
+        diag = parse_double(args->get("--diag"), "--diag");
+    }
     if (!diag) return fail(diag.message());
     if (!(diag.value() > 0.0)) return fail("--diag must be positive");
     auto a = load_render(args->positional[0], args->get("--normal-a"));
