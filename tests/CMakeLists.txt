@@ -17,3 +17,8 @@ foreach(source ${test_sources})
   add_dependencies(${name} vkadf_cli)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 endforeach()
+
+# test_viewer runs the viewer binary.
+if(TARGET test_viewer AND TARGET vkadf_viewer)
+  add_dependencies(test_viewer vkadf_viewer)
+endif()

@@ -8,6 +8,8 @@
 #include <string>
 #include <vector>
 
+#include <unistd.h>
+
 #include <gtest/gtest.h>
 #include <OpenImageIO/imageio.h>
 
@@ -53,31 +55,34 @@ int run(const std::string& command) {
 
 const char* kBuild = " --max-level 6 --max-error 1e-3";
 
-TEST(Viewer, PresentsWhatTheOffscreenRendererRenders) {
-    if (!have_xvfb()) GTEST_SKIP() << "xvfb-run is not installed (apt-get install xvfb)";
-    ASSERT_TRUE(fs::exists(viewer_path())) << viewer_path() << " was not built (needs libglfw3-dev)";
+// Runs the viewer under Xvfb on the sample mesh for `frames` frames with `extra` options and
+// `vkadf render` with `render_options`, and compares the presented frame with the rendered one.
+void expect_viewer_matches_render(const std::string& extra, const std::string& render_options, int width,
+                                  int height) {
     const std::string dir = vkadf::test::temp_dir();
     const std::string mesh = vkadf::test::sample_mesh();
     const std::string shot = dir + "/viewer.png", ref = dir + "/render.png";
     const std::string out = dir + "/viewer.out", err = dir + "/viewer.err";
 
-    const std::string viewer = "xvfb-run -a " + viewer_path() + " " + mesh + kBuild +
-                               " --camera orbit:30,20,1.6 --frames 3 --screenshot " + shot +
-                               " --size 160x120 --validation > " + out + " 2> " + err;
+    // -a picks a free display, starting at -n: a start per process keeps parallel ctest runs
+    // from racing for the same display number.
+    const std::string xvfb = "xvfb-run -a -n " + std::to_string(100 + getpid() % 800) + " ";
+    const std::string viewer = xvfb + viewer_path() + " " + mesh + kBuild + " --camera orbit:30,20,1.6 " +
+                               extra + " --screenshot " + shot + " --validation > " + out + " 2> " + err;
     ASSERT_EQ(run(viewer), 0) << viewer << "\nstdout:\n" << read_all(out) << "\nstderr:\n" << read_all(err);
     const std::string errors = read_all(err);
     EXPECT_EQ(errors.find("validation"), std::string::npos) << errors;
     EXPECT_EQ(errors.find("VUID"), std::string::npos) << errors;
 
-    const std::string render = std::string(VKADF_CLI) + " render " + mesh + kBuild +
-                               " --camera orbit:30,20,1.6 --size 160x120 --quiet -o " + ref + " > " + out + " 2>&1";
+    const std::string render = std::string(VKADF_CLI) + " render " + mesh + kBuild + " --camera orbit:30,20,1.6 " +
+                               render_options + " --quiet -o " + ref + " > " + out + " 2>&1";
     ASSERT_EQ(run(render), 0) << render << "\n" << read_all(out);
 
     const Rgba a = read_png(shot), b = read_png(ref);
-    ASSERT_EQ(a.width, 160);
-    ASSERT_EQ(a.height, 120);
-    ASSERT_EQ(b.width, 160);
-    ASSERT_EQ(b.height, 120);
+    ASSERT_EQ(a.width, width);
+    ASSERT_EQ(a.height, height);
+    ASSERT_EQ(b.width, width);
+    ASSERT_EQ(b.height, height);
     double sum = 0.0;
     std::size_t close = 0, lit = 0;
     const std::size_t pixels = std::size_t(a.width) * a.height;
@@ -100,8 +105,23 @@ TEST(Viewer, PresentsWhatTheOffscreenRendererRenders) {
     EXPECT_GT(double(lit) / pixels, 0.05);
 }
 
+TEST(Viewer, PresentsWhatTheOffscreenRendererRenders) {
+    if (!have_xvfb()) GTEST_SKIP() << "xvfb-run is not installed (apt-get install xvfb)";
+    if (!fs::exists(viewer_path())) GTEST_SKIP() << viewer_path() << " was not built (GLFW not found: libglfw3-dev)";
+    expect_viewer_matches_render("--frames 3 --size 160x120", "--size 160x120", 160, 120);
+}
+
+// Scripted keys and a resize: 1 (build trilinear), resize (swapchain and targets re-created),
+// 3 (build tricubic), L (level heat map). The last frame is the tricubic level heat map.
+TEST(Viewer, KeysAndResizeStillPresentTheRightImage) {
+    if (!have_xvfb()) GTEST_SKIP() << "xvfb-run is not installed (apt-get install xvfb)";
+    if (!fs::exists(viewer_path())) GTEST_SKIP() << viewer_path() << " was not built (GLFW not found: libglfw3-dev)";
+    expect_viewer_matches_render("--frames 10 --size 160x120 --events 2:1,4:240x180,6:3,8:L",
+                                 "--size 240x180 --mode tricubic --view level", 240, 180);
+}
+
 TEST(Viewer, NoDisplayIsAClearError) {
-    ASSERT_TRUE(fs::exists(viewer_path())) << viewer_path() << " was not built (needs libglfw3-dev)";
+    if (!fs::exists(viewer_path())) GTEST_SKIP() << viewer_path() << " was not built (GLFW not found: libglfw3-dev)";
     const std::string dir = vkadf::test::temp_dir();
     const std::string err = dir + "/err.txt";
     const std::string command = "env -u DISPLAY -u WAYLAND_DISPLAY " + viewer_path() + " " +
@@ -112,7 +132,7 @@ TEST(Viewer, NoDisplayIsAClearError) {
 }
 
 TEST(Viewer, BadArgumentsAreClearErrors) {
-    ASSERT_TRUE(fs::exists(viewer_path())) << viewer_path() << " was not built (needs libglfw3-dev)";
+    if (!fs::exists(viewer_path())) GTEST_SKIP() << viewer_path() << " was not built (GLFW not found: libglfw3-dev)";
     const std::string dir = vkadf::test::temp_dir();
     const std::string err = dir + "/err.txt";
     struct Case {

@@ -8,5 +8,6 @@ target_include_directories(vkadf_cli PRIVATE ${CMAKE_SOURCE_DIR}/engine/src)
 target_compile_options(vkadf_cli PRIVATE -Wall -Wextra)
 
 # ---- Install (owner: packaging) ----------------------------------------------------------
+include(GNUInstallDirs)
 install(TARGETS vkadf_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 # ---- end of install block ----------------------------------------------------------------

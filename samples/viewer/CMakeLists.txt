@@ -6,12 +6,3 @@ target_link_libraries(vkadf_viewer PRIVATE vkadf glfw)
 # gpu/resources.h: the engine's image/buffer/barrier helpers.
 target_include_directories(vkadf_viewer PRIVATE ${CMAKE_SOURCE_DIR}/engine/src)
 target_compile_options(vkadf_viewer PRIVATE -Wall -Wextra)
-
-# test_viewer runs this binary, but tests/CMakeLists.txt makes tests depend only on the CLI.
-# The tests directory is processed after this one, so add the dependency at the end.
-function(vkadf_viewer_test_dependency)
-  if(TARGET test_viewer)
-    add_dependencies(test_viewer vkadf_viewer)
-  endif()
-endfunction()
-cmake_language(DEFER DIRECTORY ${CMAKE_SOURCE_DIR} CALL vkadf_viewer_test_dependency)

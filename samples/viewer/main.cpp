@@ -7,6 +7,7 @@
 // presented last): that is how the tests drive it under Xvfb.
 #include <algorithm>
 #include <array>
+#include <cctype>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -49,6 +50,8 @@ constexpr const char* kUsage =
     "  --frames N              render N frames, then exit\n"
     "  --screenshot OUT.png    with --frames: save the last presented frame\n"
     "  --validation            Vulkan validation layer (with synchronization validation)\n"
+    "  --events F:E,...        for tests: at frame F press key E (1, 2, 3, N, L, S, V, F)\n"
+    "                          or resize the window (E = WxH)\n"
     "  --help                  this text\n\n"
     "keys: drag = rotate, scroll = zoom, right-drag = pan, F = frame the model,\n"
     "      1/2/3 = trilinear/pseudo-tricubic/tricubic, N/L/S/V = normals/level/steps/shaded view,\n"
@@ -66,7 +69,40 @@ struct Options {
     int frames = 0;  // 0: until the window closes
     std::string screenshot;
     bool validation = false;
+    // --events: scripted input, so tests reach the key and resize paths without a person.
+    struct Event {
+        int frame = 0;
+        int key = 0;             // a GLFW key, or 0 for a resize
+        int width = 0, height = 0;
+    };
+    std::vector<Event> events;
 };
+
+Result<std::vector<Options::Event>> parse_events(const std::string& text) {
+    std::vector<Options::Event> events;
+    std::size_t start = 0;
+    while (start <= text.size()) {
+        const std::size_t comma = std::min(text.find(',', start), text.size());
+        const std::string item = text.substr(start, comma - start);
+        start = comma + 1;
+        Options::Event e;
+        char what[32] = {};
+        int w = 0, h = 0;
+        char x = 0;
+        if (std::sscanf(item.c_str(), "%d:%31s", &e.frame, what) != 2 || e.frame < 0)
+            return Error{"--events item '" + item + "' is not FRAME:EVENT"};
+        if (std::sscanf(what, "%d%c%d", &w, &x, &h) == 3 && x == 'x' && w > 0 && h > 0) {
+            e.width = w;
+            e.height = h;
+        } else if (std::strlen(what) == 1 && std::strchr("123NLSVFnlsvf", what[0])) {
+            e.key = std::toupper(static_cast<unsigned char>(what[0]));  // GLFW keys are ASCII here
+        } else {
+            return Error{"--events item '" + item + "': the event is a key (1 2 3 N L S V F) or a size WxH"};
+        }
+        events.push_back(e);
+    }
+    return events;
+}
 
 int fail(const std::string& message) {
     std::fprintf(stderr, "vkadf-viewer: %s\n", message.c_str());
@@ -127,6 +163,10 @@ Result<Options> parse_options(int argc, char** argv) {
             o.frames = int(n);
         } else if (a == "--screenshot") {
             o.screenshot = text;
+        } else if (a == "--events") {
+            auto events = parse_events(text);
+            if (!events) return events.error();
+            o.events = events.value();
         } else {
             return Error{"unknown option '" + a + "' (see --help)"};
         }
@@ -641,7 +681,18 @@ int Viewer::run(const Options& options) {
     for (int frame = 0; !glfwWindowShouldClose(window_); ++frame) {
         if (options_.frames > 0 && frame >= options_.frames) break;
         glfwPollEvents();
+        for (const Options::Event& e : options_.events) {
+            if (e.frame != frame) continue;
+            if (e.key) on_key(window_, e.key, 0, GLFW_PRESS, 0);
+            else glfwSetWindowSize(window_, e.width, e.height);
+        }
         handle_input();
+        // A resize is caught here even when the driver still reports the old swapchain as fine.
+        int width = 0, height = 0;
+        glfwGetFramebufferSize(window_, &width, &height);
+        if (swapchain_.handle && (std::uint32_t(width) != swapchain_.extent.width ||
+                                  std::uint32_t(height) != swapchain_.extent.height))
+            if (Status s = recreate_swapchain(); !s) return fail(s.message());
         if (wanted_mode_ && *wanted_mode_ != mode_) {
             const Mode wanted = *wanted_mode_;
             vkDeviceWaitIdle(context_->device());  // the bindings are in use until then
