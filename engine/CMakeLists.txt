@@ -6,6 +6,7 @@ add_library(vkadf STATIC
   src/distance/winding_number.cpp
   src/distance/oracle.cpp
   src/distance/exact_ray_caster.cpp
+  src/distance/analytic.cpp
   src/build/builder.cpp
   src/format/modes.cpp
   src/format/reconstruct.cpp

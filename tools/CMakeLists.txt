@@ -11,3 +11,15 @@ target_compile_options(vkadf_cli PRIVATE -Wall -Wextra)
 include(GNUInstallDirs)
 install(TARGETS vkadf_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 # ---- end of install block ----------------------------------------------------------------
+
+# The reproduction runner: regenerates results/ (report, tables and figures of the chapter).
+add_executable(vkadf_reproduce reproduce/main.cpp)
+set_target_properties(vkadf_reproduce PROPERTIES OUTPUT_NAME vkadf-reproduce RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
+target_link_libraries(vkadf_reproduce PRIVATE vkadf nlohmann_json::nlohmann_json)
+target_include_directories(vkadf_reproduce PRIVATE ${CMAKE_SOURCE_DIR}/engine/src ${CMAKE_SOURCE_DIR})
+target_compile_options(vkadf_reproduce PRIVATE -Wall -Wextra)
+
+# The OpenVDB peer for benchmarks, built only when libopenvdb-dev is installed.
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/openvdb_peer/CMakeLists.txt)
+  add_subdirectory(openvdb_peer)
+endif()
