@@ -24,7 +24,8 @@ using uvec4 = glm::uvec4;
 VKADF_CONST MODE_TRILINEAR = 0u;        // 1 value per corner: f
 VKADF_CONST MODE_PSEUDO_TRICUBIC = 1u;  // 4 values per corner: f, fx, fy, fz
 VKADF_CONST MODE_TRICUBIC = 2u;         // 8 values: f, fx, fy, fz, fxy, fxz, fyz, fxyz
-VKADF_CONST MODE_COUNT = 3u;
+VKADF_CONST MODE_TRILINEAR_NORMALS = 3u;  // trilinear f; normals interpolated from stored fx, fy, fz
+VKADF_CONST MODE_COUNT = 4u;
 
 // ---- Octree ---------------------------------------------------------------------------------
 // The octree is one array of uint32 node words in breadth-first order; node 0 is the root.
@@ -46,7 +47,7 @@ VKADF_CONST CORNERS_PER_LEAF = 8u;
 // Corner sample s occupies TEXELS_PER_CORNER[mode] consecutive texels starting at texel
 // t = s * texels_per_corner; texel t lives at
 //     (t % IMAGE_WIDTH, (t / IMAGE_WIDTH) % IMAGE_HEIGHT, t / (IMAGE_WIDTH * IMAGE_HEIGHT)).
-// trilinear: R16F (f); pseudo-tricubic: RGBA16F (f, fx, fy, fz); tricubic: 2 RGBA16F texels
+// trilinear: R16F (f); pseudo-tricubic and trilinear-normals: RGBA16F (f, fx, fy, fz); tricubic: 2 RGBA16F texels
 // (f, fx, fy, fz) then (fxy, fxz, fyz, fxyz). Gradients are world-space derivatives.
 VKADF_CONST IMAGE_WIDTH = 256u;
 VKADF_CONST IMAGE_HEIGHT = 256u;

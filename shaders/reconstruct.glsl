@@ -6,6 +6,9 @@
 
 #include "adf.glsl"
 
+// Modes whose distance is trilinear (trilinear-normals differs only in its normals).
+const bool TRILINEAR_DISTANCE = MODE == MODE_TRILINEAR || MODE == MODE_TRILINEAR_NORMALS;
+
 vec4 constant_dual(float value) { return vec4(value, 0.0, 0.0, 0.0); }
 
 vec4 lerp_step(vec4 a, vec4 b, float s, int axis) {
@@ -33,7 +36,7 @@ struct EdgeX {
 
 EdgeX x_edge(vec4 a, vec4 b, vec4 ma, vec4 mb, float u, float h) {
     EdgeX e;
-    if (MODE == MODE_TRILINEAR) {
+    if (TRILINEAR_DISTANCE) {
         e.F = lerp_step(constant_dual(a.x), constant_dual(b.x), u, 0);
         e.Gy = e.Gz = e.Gyz = vec4(0.0);
     } else {
@@ -55,7 +58,7 @@ EdgeX x_edge(vec4 a, vec4 b, vec4 ma, vec4 mb, float u, float h) {
 EdgeX y_step(EdgeX e0, EdgeX e1, float v, float h) {
     EdgeX r;
     r.Gy = r.Gyz = vec4(0.0);
-    if (MODE == MODE_TRILINEAR) {
+    if (TRILINEAR_DISTANCE) {
         r.F = lerp_step(e0.F, e1.F, v, 1);
         r.Gz = vec4(0.0);
     } else {
@@ -76,8 +79,17 @@ vec4 reconstruct(Cell c, vec3 uvw, float h) {
     EdgeX x11 = x_edge(c.v[6], c.v[7], c.m[6], c.m[7], uvw.x, h);  // j = 1, k = 1
     EdgeX y0 = y_step(x00, x10, uvw.y, h);
     EdgeX y1 = y_step(x01, x11, uvw.y, h);
-    vec4 F = MODE == MODE_TRILINEAR ? lerp_step(y0.F, y1.F, uvw.z, 2)
-                                    : hermite_step(y0.F, y1.F, h * y0.Gz, h * y1.Gz, uvw.z, 2);
+    vec4 F = TRILINEAR_DISTANCE ? lerp_step(y0.F, y1.F, uvw.z, 2)
+                                : hermite_step(y0.F, y1.F, h * y0.Gz, h * y1.Gz, uvw.z, 2);
+    if (MODE == MODE_TRILINEAR_NORMALS) {
+        // Smooth normals: the trilinear blend of the stored gradients (as in reconstruct.cpp).
+        vec3 g00 = c.v[0].yzw + (c.v[1].yzw - c.v[0].yzw) * uvw.x;
+        vec3 g10 = c.v[2].yzw + (c.v[3].yzw - c.v[2].yzw) * uvw.x;
+        vec3 g01 = c.v[4].yzw + (c.v[5].yzw - c.v[4].yzw) * uvw.x;
+        vec3 g11 = c.v[6].yzw + (c.v[7].yzw - c.v[6].yzw) * uvw.x;
+        vec3 g0 = g00 + (g10 - g00) * uvw.y, g1 = g01 + (g11 - g01) * uvw.y;
+        return vec4(F.x, g0 + (g1 - g0) * uvw.z);
+    }
     return vec4(F.x, F.yzw / h);
 }
 

@@ -251,7 +251,7 @@ TEST(AdfFile, HeaderErrors) {
     put_u32(b, 8, 0);
     expect_refused(b, "version 0");
     b = good;
-    put_u32(b, 12, 3);
+    put_u32(b, 12, kModeCount);  // the first mode number not in use
     fix_crc(b);
     expect_refused(b, "unknown reconstruction mode");
     b = good;

@@ -58,7 +58,7 @@ TEST(Gpu, ShaderReconstructionEqualsTheReferenceForEveryScheme) {
     if (!test::has_shared()) GTEST_SKIP() << "../shared not present";
     auto context = test::validated_context();
     ASSERT_TRUE(context);
-    for (Mode mode : {Mode::trilinear, Mode::pseudo_tricubic, Mode::tricubic}) {
+    for (Mode mode : {Mode::trilinear, Mode::pseudo_tricubic, Mode::tricubic, Mode::trilinear_normals}) {
         const Adf adf = build_mesh_adf("bunny", mode, 7, 1e-3);
         const std::vector<glm::vec3> points = points_in_leaves(adf, 12000);
         auto gpu = upload_adf(*context, adf);

@@ -15,10 +15,15 @@
 
 namespace vkadf {
 
-enum class Mode : std::uint32_t { trilinear = 0, pseudo_tricubic = 1, tricubic = 2 };
+// trilinear_normals is the chapter's "trilinear ADF with smooth normals": trilinear distance,
+// shading normals interpolated (trilinearly) from gradients stored at the corners.
+enum class Mode : std::uint32_t { trilinear = 0, pseudo_tricubic = 1, tricubic = 2, trilinear_normals = 3 };
+inline constexpr std::uint32_t kModeCount = 4;
+inline bool is_known_mode(std::uint32_t mode) { return mode < kModeCount; }
 const char* to_string(Mode mode);
 Result<Mode> parse_mode(const std::string& text);
-// Stored values per corner: 1 (f), 4 (f, fx, fy, fz) or 8 (+ fxy, fxz, fyz, fxyz).
+// Stored values per corner: 1 (f), 4 (f, fx, fy, fz: pseudo-tricubic, trilinear-normals) or
+// 8 (+ fxy, fxz, fyz, fxyz: tricubic).
 std::uint32_t values_per_corner(Mode mode);
 // Bytes per corner as stored on the GPU (fp16 values; tricubic uses two RGBA16F texels).
 std::uint32_t bytes_per_corner(Mode mode);

@@ -309,7 +309,7 @@ private:
 }  // namespace
 
 Status validate(const BuildParams& params) {
-    if (params.mode != Mode::trilinear && params.mode != Mode::pseudo_tricubic && params.mode != Mode::tricubic)
+    if (!is_known_mode(std::uint32_t(params.mode)))
         return Error{"unknown reconstruction mode"};
     if (params.max_level < kMinLevel || params.max_level > kMaxLevel)
         return Error{"max level " + std::to_string(params.max_level) + " is out of range: use " +

@@ -159,7 +159,7 @@ Result<Adf> parse_adf(const std::uint8_t* data, std::size_t size) {
     if (size < kHeaderSize + kCrcSize) return corrupt("the file is truncated inside its header");
 
     const std::uint32_t mode = r.u32(12);
-    if (mode > std::uint32_t(Mode::tricubic))
+    if (!is_known_mode(mode))
         return corrupt("unknown reconstruction mode " + std::to_string(mode));
     Adf adf;
     adf.mode = Mode(mode);

@@ -10,6 +10,7 @@ const char* to_string(Mode mode) {
         case Mode::trilinear: return "trilinear";
         case Mode::pseudo_tricubic: return "pseudo-tricubic";
         case Mode::tricubic: return "tricubic";
+        case Mode::trilinear_normals: return "trilinear-normals";
     }
     return "unknown";
 }
@@ -21,8 +22,9 @@ Result<Mode> parse_mode(const std::string& text) {
     if (t == "trilinear") return Mode::trilinear;
     if (t == "pseudo-tricubic" || t == "pseudo") return Mode::pseudo_tricubic;
     if (t == "tricubic") return Mode::tricubic;
+    if (t == "trilinear-normals") return Mode::trilinear_normals;
     return Error{"unknown reconstruction '" + text +
-                 "': use trilinear, pseudo-tricubic or tricubic"};
+                 "': use trilinear, pseudo-tricubic, tricubic or trilinear-normals"};
 }
 
 std::uint32_t values_per_corner(Mode mode) {
@@ -30,6 +32,7 @@ std::uint32_t values_per_corner(Mode mode) {
         case Mode::trilinear: return 1;
         case Mode::pseudo_tricubic: return 4;
         case Mode::tricubic: return 8;
+        case Mode::trilinear_normals: return 4;
     }
     return 0;
 }
@@ -40,6 +43,7 @@ std::uint32_t bytes_per_corner(Mode mode) {
         case Mode::trilinear: return 2;
         case Mode::pseudo_tricubic: return 8;
         case Mode::tricubic: return 16;
+        case Mode::trilinear_normals: return 8;
     }
     return 0;
 }

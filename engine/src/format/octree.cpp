@@ -45,7 +45,7 @@ Status validate(const Adf& adf) {
     auto fail = [](const std::string& what) {
         return Status(Error{"invalid ADF: " + what});
     };
-    if (adf.mode != Mode::trilinear && adf.mode != Mode::pseudo_tricubic && adf.mode != Mode::tricubic)
+    if (!is_known_mode(std::uint32_t(adf.mode)))
         return fail("unknown reconstruction mode");
     if (adf.max_level < std::uint32_t(kMinLevel) || adf.max_level > std::uint32_t(kMaxLevel))
         return fail("max level " + std::to_string(adf.max_level) + " is outside 1.." +

@@ -39,6 +39,18 @@ Dual hermite_step(const Dual& p0, const Dual& p1, const Dual& m0, const Dual& m1
 
 Reconstruction reconstruct(Mode mode, const CellSamples& c, const glm::vec3& uvw, float h) {
     const float u = uvw.x, v = uvw.y, w = uvw.z;
+    if (mode == Mode::trilinear_normals) {
+        // The distance is trilinear; the shading normal is the trilinear blend of the stored
+        // gradients (the chapter's "smooth normals"), not the derivative of the distance.
+        Reconstruction r = reconstruct(Mode::trilinear, c, uvw, h);
+        glm::vec3 g_x[2][2];
+        for (int k = 0; k < 2; ++k)
+            for (int j = 0; j < 2; ++j) g_x[j][k] = c.g[2 * j + 4 * k] + (c.g[2 * j + 4 * k + 1] - c.g[2 * j + 4 * k]) * u;
+        const glm::vec3 g0 = g_x[0][0] + (g_x[1][0] - g_x[0][0]) * v;
+        const glm::vec3 g1 = g_x[0][1] + (g_x[1][1] - g_x[0][1]) * v;
+        r.gradient = g0 + (g1 - g0) * w;
+        return r;
+    }
     Dual F_x[2][2], Gy_x[2][2], Gz_x[2][2], Gyz_x[2][2];
 
     // Steps 1-4: along x, one per x-edge (j, k).

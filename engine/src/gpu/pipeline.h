@@ -7,6 +7,7 @@
 
 #include <vulkan/vulkan.h>
 
+#include "shaders/layout.h"
 #include "vkadf/gpu.h"
 
 namespace vkadf {
@@ -14,7 +15,7 @@ namespace vkadf {
 struct ComputePipeline {
     VkDescriptorSetLayout set_layout = VK_NULL_HANDLE;
     VkPipelineLayout layout = VK_NULL_HANDLE;
-    VkPipeline pipelines[3] = {};  // indexed by Mode
+    VkPipeline pipelines[layout::MODE_COUNT] = {};  // indexed by Mode
 };
 
 // One pipeline per mode from one shader. `bindings` are the descriptor types of bindings 0..N-1.
