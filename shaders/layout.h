@@ -61,6 +61,7 @@ VKADF_CONST BINDING_COLOUR = 3u;   // trace: storage image rgba8, the shaded col
 VKADF_CONST BINDING_DEPTH = 4u;    // trace: storage image r32f, t along the unit ray (world)
 VKADF_CONST BINDING_NORMAL = 5u;   // trace: storage image rgba32f, unit normal (world), w = hit
 VKADF_CONST BINDING_STATS = 6u;    // trace: storage image r32ui, steps | cells << 16
+VKADF_CONST BINDING_HW_DEPTH = 7u; // trace: storage image r32f, clip z / clip w of the hit
 VKADF_CONST BINDING_PROBE_POINTS = 3u;   // probe: storage buffer vec4 (world xyz)
 VKADF_CONST BINDING_PROBE_RESULTS = 4u;  // probe: storage buffer vec4 (distance, gradient)
 VKADF_CONST BINDING_PROBE_NODES = 5u;    // probe: storage buffer uint (leaf node index)
@@ -82,16 +83,22 @@ VKADF_CONST PROBE_WORKGROUP = 64u;
 VKADF_CONST OUTPUT_DEPTH = 1u;
 VKADF_CONST OUTPUT_NORMAL = 2u;
 VKADF_CONST OUTPUT_STATS = 4u;
+VKADF_CONST OUTPUT_HW_DEPTH = 8u;
 
-// Push constants of trace.comp (<= 128 bytes, the guaranteed minimum).
+// Push constants of trace.comp (exactly 128 bytes, the guaranteed minimum). The tracer works
+// in root units of the ADF's own space: the host side folds the camera, the model transform
+// and the root cube into these vectors. The ray of pixel (i, j) of a W x H image is
+//     x = 2 (i + 0.5) / W - 1,   y = 1 - 2 (j + 0.5) / H,
+//     direction = normalize(forward + x right + y up)      (bench/CONVENTIONS.md)
 struct TraceParams {
-    vec4 eye;        // xyz: camera position (world); w: tan(fov/2)
-    vec4 forward;    // xyz: unit view direction; w: aspect (width / height)
-    vec4 right;      // xyz: unit right vector; w: hit epsilon (world units)
-    vec4 up;         // xyz: unit up vector (cross(right, forward)); w: step scale (<= 1)
-    vec4 root;       // xyz: root cube min corner (world); w: root side (world)
-    uvec4 size;      // x: width, y: height, z: max steps per ray, w: view (VIEW_*)
-    uvec4 options;   // x: output flags (OUTPUT_*), y: max level of the ADF, z, w: 0
+    vec4 eye;       // xyz: ray origin (root units); w: hit epsilon (root units)
+    vec4 forward;   // xyz: direction through the image centre (not normalized); w: step scale
+    vec4 right;     // xyz: d direction / d x; w: world units per root unit along the ray
+    vec4 up;        // xyz: d direction / d y; w: 0
+    vec4 depth_z;   // clip z of a hit point p (root units) = dot(depth_z, vec4(p, 1))
+    vec4 depth_w;   // clip w likewise: hardware depth = clip z / clip w (OUTPUT_HW_DEPTH)
+    vec4 rotation;  // unit quaternion (x, y, z, w): ADF space -> world, for normals
+    uvec4 size;     // x: width, y: height, z: max steps | view << 16, w: outputs | max level << 8
 };
 
 // Push constants of probe.comp: reconstruct at a list of world points.
@@ -104,7 +111,7 @@ struct ProbeParams {
 VKADF_CONST STATS_CELLS_SHIFT = 16u;
 
 #ifdef __cplusplus
-static_assert(sizeof(TraceParams) == 112, "push constants must stay within 128 bytes");
+static_assert(sizeof(TraceParams) == 128, "push constants must stay within 128 bytes");
 }  // namespace vkadf::layout
 #endif
 #endif

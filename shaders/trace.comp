@@ -16,6 +16,7 @@ layout(set = 0, binding = BINDING_COLOUR, rgba8) uniform writeonly image2D colou
 layout(set = 0, binding = BINDING_DEPTH, r32f) uniform writeonly image2D depth_image;
 layout(set = 0, binding = BINDING_NORMAL, rgba32f) uniform writeonly image2D normal_image;
 layout(set = 0, binding = BINDING_STATS, r32ui) uniform writeonly uimage2D stats_image;
+layout(set = 0, binding = BINDING_HW_DEPTH, r32f) uniform writeonly image2D hw_depth_image;
 
 struct Hit {
     bool hit;
@@ -47,9 +48,9 @@ Hit trace(vec3 o, vec3 d) {
     float t_leave = min(min(tf.x, tf.y), tf.z);
     if (t >= t_leave) return h;
 
-    const float eps = params.right.w;
-    const float step_scale = params.up.w;
-    const uint max_steps = params.size.z;
+    const float eps = params.eye.w;
+    const float step_scale = params.forward.w;
+    const uint max_steps = params.size.z & 0xFFFFu;
     const float nudge = 1e-6;  // past a cell face, so the next lookup lands in the next cell
     float t_prev = t;
     Leaf leaf;
@@ -97,37 +98,50 @@ Hit trace(vec3 o, vec3 d) {
     return h;
 }
 
+// Rotates a vector by a unit quaternion (x, y, z, w).
+vec3 rotate(vec4 q, vec3 v) {
+    vec3 t = 2.0 * cross(q.xyz, v);
+    return v + q.w * t + cross(q.xyz, t);
+}
+
 void main() {
     uvec2 pixel = gl_GlobalInvocationID.xy;
     uint width = params.size.x, height = params.size.y;
     if (pixel.x >= width || pixel.y >= height) return;
 
-    float s = params.eye.w, aspect = params.forward.w;
-    float x = (2.0 * (float(pixel.x) + 0.5) / float(width) - 1.0) * s * aspect;
-    float y = (1.0 - 2.0 * (float(pixel.y) + 0.5) / float(height)) * s;
+    // Everything is in the ADF's root units (layout.h); see TraceParams for the ray formula.
+    float x = 2.0 * (float(pixel.x) + 0.5) / float(width) - 1.0;
+    float y = 1.0 - 2.0 * (float(pixel.y) + 0.5) / float(height);
     vec3 dir = normalize(params.forward.xyz + x * params.right.xyz + y * params.up.xyz);
-    float root_size = params.root.w;
-    vec3 origin = (params.eye.xyz - params.root.xyz) / root_size;
+    vec3 origin = params.eye.xyz;
 
     Hit h = trace(origin, dir);
 
     ivec2 p = ivec2(pixel);
-    uint view = params.size.w;
+    uint view = params.size.z >> 16;
+    uint outputs = params.size.w & 0xFFu;
+    uint max_level = params.size.w >> 8;
+    uint max_steps = params.size.z & 0xFFFFu;
+    vec3 f = normalize(params.forward.xyz), r = normalize(params.right.xyz), u = normalize(params.up.xyz);
+    vec3 normal = rotate(params.rotation, h.normal);
     vec3 colour = background_colour();
     if (h.hit) {
-        if (view == VIEW_NORMALS) colour = h.normal * 0.5 + 0.5;
-        else if (view == VIEW_LEVEL_HEATMAP) colour = heat(float(h.level) / float(max(params.options.y, 1u)));
-        else if (view == VIEW_STEPS_HEATMAP) colour = heat(float(h.steps) / float(max_steps_for_heat(params.size.z)));
-        else colour = shade(h.normal, params.forward.xyz, params.right.xyz, params.up.xyz);
+        if (view == VIEW_NORMALS) colour = normal * 0.5 + 0.5;
+        else if (view == VIEW_LEVEL_HEATMAP) colour = heat(float(h.level) / float(max(max_level, 1u)));
+        else if (view == VIEW_STEPS_HEATMAP) colour = heat(float(h.steps) / float(max_steps_for_heat(max_steps)));
+        else colour = shade(h.normal, f, r, u);
     } else if (view == VIEW_STEPS_HEATMAP) {
-        colour = heat(float(h.steps) / float(max_steps_for_heat(params.size.z))) * 0.5;
+        colour = heat(float(h.steps) / float(max_steps_for_heat(max_steps))) * 0.5;
     }
     imageStore(colour_image, p, vec4(linear_to_srgb(colour), 1.0));
-    uint outputs = params.options.x;
     if ((outputs & OUTPUT_DEPTH) != 0u)
-        imageStore(depth_image, p, vec4(h.hit ? h.t * root_size : uintBitsToFloat(0x7F800000u)));
+        imageStore(depth_image, p, vec4(h.hit ? h.t * params.right.w : uintBitsToFloat(0x7F800000u)));
     if ((outputs & OUTPUT_NORMAL) != 0u)
-        imageStore(normal_image, p, h.hit ? vec4(h.normal, 1.0) : vec4(0.0));
+        imageStore(normal_image, p, h.hit ? vec4(normal, 1.0) : vec4(0.0));
     if ((outputs & OUTPUT_STATS) != 0u)
         imageStore(stats_image, p, uvec4(min(h.steps, 0xFFFFu) | (min(h.cells, 0xFFFFu) << STATS_CELLS_SHIFT)));
+    if ((outputs & OUTPUT_HW_DEPTH) != 0u) {
+        vec4 hit = vec4(origin + h.t * dir, 1.0);
+        imageStore(hw_depth_image, p, vec4(h.hit ? dot(params.depth_z, hit) / dot(params.depth_w, hit) : 1.0));
+    }
 }

@@ -60,7 +60,8 @@ Result<glm::ivec2> parse_size(const std::string& text) {
 }
 
 const char* kBuildOptionsHelp =
-    "  --mode M          reconstruction: pseudo-tricubic (default), trilinear, tricubic\n"
+    "  --mode M          reconstruction: pseudo-tricubic (default), trilinear, tricubic,\n"
+    "                    trilinear-normals (trilinear, normals from stored gradients)\n"
     "  --max-level N     deepest octree level, 1..12 (default 8)\n"
     "  --max-error E     max reconstruction error at the test points, relative to the\n"
     "                    root cube's side (default 1e-3)\n"

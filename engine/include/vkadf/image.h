@@ -19,6 +19,7 @@ struct Frame {
     std::vector<float> depth;          // t of the first hit; +inf on a miss
     std::vector<glm::vec3> normal;     // unit world normal; (0,0,0) on a miss
     std::vector<std::uint32_t> stats;  // per pixel: steps | cells << 16 (GPU tracer only)
+    std::vector<float> hw_depth;       // clip z / clip w of the hit; 1 on a miss (GPU tracer only)
 };
 
 // All writers write to a temporary file beside `path` and rename it into place only when

@@ -13,6 +13,7 @@
 #include <cstdint>
 #include <memory>
 
+#include <glm/glm.hpp>
 #include <vulkan/vulkan.h>
 
 #include "vkadf/camera.h"
@@ -31,12 +32,16 @@ struct TraceOptions {
     bool depth = true;              // write the depth target
     bool normal = true;             // write the normal target
     bool stats = false;             // write steps | cells << 16 per pixel
+    bool hw_depth = false;          // write clip z / clip w of the hit
 };
 Status validate(const TraceOptions& options);
 
-// Storage-image views of the host's images, all width x height:
-// colour R8G8B8A8_UNORM, depth R32_SFLOAT, normal R32G32B32A32_SFLOAT, stats R32_UINT. All
-// four must be valid views (an output that is switched off is still bound, not written).
+// Storage-image views of the host's images, all width x height: colour R8G8B8A8_UNORM
+// (sRGB-encoded values), depth R32_SFLOAT (t along the unit world ray, +inf on a miss),
+// normal R32G32B32A32_SFLOAT (unit world normal, w = 1 on a hit), stats R32_UINT, hw_depth
+// R32_SFLOAT (clip z / clip w of the hit under TraceCamera::view_projection, 1 on a miss, for
+// depth-testing the host's own geometry). Only colour is required; an output whose view is
+// null is bound to a 1x1 placeholder and must be switched off in TraceOptions.
 struct TraceTargets {
     VkImageView colour = VK_NULL_HANDLE;
     VkImageView depth = VK_NULL_HANDLE;
@@ -44,13 +49,31 @@ struct TraceTargets {
     VkImageView stats = VK_NULL_HANDLE;
     std::uint32_t width = 0;
     std::uint32_t height = 0;
+    VkImageView hw_depth = VK_NULL_HANDLE;
 };
+
+// How pixels become rays, in world space: the ray of pixel (i, j) has direction
+// normalize(forward + x right + y up) with x = 2(i+0.5)/W - 1, y = 1 - 2(j+0.5)/H.
+struct TraceCamera {
+    glm::vec3 eye{0.0f};
+    glm::vec3 forward{0.0f, 0.0f, -1.0f};
+    glm::vec3 right{1.0f, 0.0f, 0.0f};
+    glm::vec3 up{0.0f, 1.0f, 0.0f};
+    glm::mat4 view_projection{1.0f};  // for the hw_depth output
+};
+// The convention's camera (orbit or look-at form) for a width x height image.
+TraceCamera trace_camera(const Camera& camera, std::uint32_t width, std::uint32_t height);
+// The host's own matrices, Vulkan conventions (right-handed view, clip y pointing down,
+// depth 0..1, as glm::perspective with GLM_FORCE_DEPTH_ZERO_TO_ONE and proj[1][1] *= -1).
+// Any perspective projection works, off-centre included.
+Result<TraceCamera> trace_camera(const glm::mat4& view, const glm::mat4& projection);
 
 // A descriptor set tying one GpuAdf to one set of targets; make one per swapchain image.
 struct TraceBinding {
     VkDescriptorSet set = VK_NULL_HANDLE;
     Mode mode = Mode::pseudo_tricubic;
     std::uint32_t width = 0, height = 0;
+    bool has_depth = false, has_normal = false, has_stats = false, has_hw_depth = false;
 };
 
 class Tracer {
@@ -64,7 +87,12 @@ public:
     Result<TraceBinding> bind(const GpuAdf& adf, const TraceTargets& targets);
     void unbind(TraceBinding& binding);
 
-    // Records the dispatch (see the synchronisation contract above).
+    // Records the dispatch (see the synchronisation contract above). `model` places the ADF
+    // in the world: a similarity transform (rotation, translation, uniform scale); anything
+    // else is refused.
+    Status record(VkCommandBuffer cmd, const TraceBinding& binding, const GpuAdf& adf,
+                  const TraceCamera& camera, const TraceOptions& options,
+                  const glm::mat4& model = glm::mat4(1.0f)) const;
     Status record(VkCommandBuffer cmd, const TraceBinding& binding, const GpuAdf& adf,
                   const Camera& camera, const TraceOptions& options) const;
 
@@ -92,6 +120,9 @@ public:
     // read_back = false renders and times only (benchmarks).
     Result<Frame> render(const GpuAdf& adf, const Camera& camera, const TraceOptions& options,
                          FrameTiming* timing = nullptr, bool read_back = true);
+    Result<Frame> render(const GpuAdf& adf, const TraceCamera& camera, const TraceOptions& options,
+                         FrameTiming* timing = nullptr, bool read_back = true,
+                         const glm::mat4& model = glm::mat4(1.0f));
 
     struct Impl;
 

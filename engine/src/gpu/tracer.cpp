@@ -3,6 +3,9 @@
 #include <cmath>
 #include <cstring>
 
+#include <glm/gtc/matrix_transform.hpp>
+#include <glm/gtc/quaternion.hpp>
+
 #include "gpu/pipeline.h"
 #include "gpu/resources.h"
 #include "shaders/layout.h"
@@ -17,12 +20,16 @@ struct Tracer::Impl {
     ComputePipeline pipeline;
     VkDescriptorPool pool = VK_NULL_HANDLE;
     VkSampler sampler = VK_NULL_HANDLE;
+    // 1x1 stand-ins for optional targets the host does not provide (in GENERAL layout).
+    GpuImage placeholder_r32f, placeholder_rgba32f, placeholder_r32ui;
     ~Impl() {
         if (!context) return;
         VkDevice device = context->device();
         if (pool) vkDestroyDescriptorPool(device, pool, context->allocator());
         destroy_sampler(*context, sampler);
         destroy_compute_pipeline(*context, pipeline);
+        for (GpuImage* image : {&placeholder_r32f, &placeholder_rgba32f, &placeholder_r32ui})
+            destroy_image(*context, *image);
     }
 };
 
@@ -51,7 +58,7 @@ Result<std::unique_ptr<Tracer>> Tracer::create(Context& context) {
         VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
         VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, VK_DESCRIPTOR_TYPE_STORAGE_IMAGE,
         VK_DESCRIPTOR_TYPE_STORAGE_IMAGE, VK_DESCRIPTOR_TYPE_STORAGE_IMAGE,
-        VK_DESCRIPTOR_TYPE_STORAGE_IMAGE};
+        VK_DESCRIPTOR_TYPE_STORAGE_IMAGE, VK_DESCRIPTOR_TYPE_STORAGE_IMAGE};
     auto pipeline = create_compute_pipeline(context, trace_comp_spirv, sizeof(trace_comp_spirv), bindings,
                                             sizeof(L::TraceParams));
     if (!pipeline) return Error{"cannot create the tracer: " + pipeline.message()};
@@ -61,10 +68,29 @@ Result<std::unique_ptr<Tracer>> Tracer::create(Context& context) {
     if (!sampler) return sampler.error();
     impl->sampler = sampler.value();
 
+    struct Placeholder {
+        GpuImage* image;
+        VkFormat format;
+    };
+    for (const Placeholder& p : {Placeholder{&impl->placeholder_r32f, VK_FORMAT_R32_SFLOAT},
+                                 Placeholder{&impl->placeholder_rgba32f, VK_FORMAT_R32G32B32A32_SFLOAT},
+                                 Placeholder{&impl->placeholder_r32ui, VK_FORMAT_R32_UINT}}) {
+        auto image = create_image(context, VK_IMAGE_TYPE_2D, p.format, {1, 1, 1}, VK_IMAGE_USAGE_STORAGE_BIT,
+                                  "tracer placeholder image");
+        if (!image) return image.error();
+        *p.image = image.value();
+    }
+    if (Status s = context.submit_and_wait([&](VkCommandBuffer cmd) {
+            for (GpuImage* image : {&impl->placeholder_r32f, &impl->placeholder_rgba32f, &impl->placeholder_r32ui})
+                image_barrier(cmd, image->image, kImageUndefined, kImageComputeStorageWrite);
+        });
+        !s)
+        return s.error();
+
     VkDescriptorPoolSize sizes[] = {
         {VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 2 * kMaxBindings},
         {VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, kMaxBindings},
-        {VK_DESCRIPTOR_TYPE_STORAGE_IMAGE, 4 * kMaxBindings},
+        {VK_DESCRIPTOR_TYPE_STORAGE_IMAGE, 5 * kMaxBindings},
     };
     VkDescriptorPoolCreateInfo pool_info{};
     pool_info.sType = VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO;
@@ -82,8 +108,7 @@ Result<std::unique_ptr<Tracer>> Tracer::create(Context& context) {
 Result<TraceBinding> Tracer::bind(const GpuAdf& adf, const TraceTargets& targets) {
     if (!adf.nodes.buffer || !adf.leaves.buffer || !adf.corners.view)
         return Error{"cannot bind an ADF that is not uploaded"};
-    if (!targets.colour || !targets.depth || !targets.normal || !targets.stats)
-        return Error{"every trace target needs an image view (colour, depth, normal, stats)"};
+    if (!targets.colour) return Error{"the colour target needs an image view"};
     if (targets.width == 0 || targets.height == 0 || targets.width > kMaxImageSide || targets.height > kMaxImageSide)
         return Error{"trace targets must be 1.." + std::to_string(kMaxImageSide) + " pixels on each side"};
     VkDevice device = impl_->context->device();
@@ -101,12 +126,17 @@ Result<TraceBinding> Tracer::bind(const GpuAdf& adf, const TraceTargets& targets
     VkDescriptorBufferInfo nodes{adf.nodes.buffer, 0, VK_WHOLE_SIZE};
     VkDescriptorBufferInfo leaves{adf.leaves.buffer, 0, VK_WHOLE_SIZE};
     VkDescriptorImageInfo corners{impl_->sampler, adf.corners.view, VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL};
-    VkDescriptorImageInfo images[4] = {{VK_NULL_HANDLE, targets.colour, VK_IMAGE_LAYOUT_GENERAL},
-                                       {VK_NULL_HANDLE, targets.depth, VK_IMAGE_LAYOUT_GENERAL},
-                                       {VK_NULL_HANDLE, targets.normal, VK_IMAGE_LAYOUT_GENERAL},
-                                       {VK_NULL_HANDLE, targets.stats, VK_IMAGE_LAYOUT_GENERAL}};
-    VkWriteDescriptorSet writes[7] = {};
-    for (std::uint32_t i = 0; i < 7; ++i) {
+    auto or_placeholder = [](VkImageView view, const GpuImage& placeholder) {
+        return view ? view : placeholder.view;
+    };
+    VkDescriptorImageInfo images[5] = {
+        {VK_NULL_HANDLE, targets.colour, VK_IMAGE_LAYOUT_GENERAL},
+        {VK_NULL_HANDLE, or_placeholder(targets.depth, impl_->placeholder_r32f), VK_IMAGE_LAYOUT_GENERAL},
+        {VK_NULL_HANDLE, or_placeholder(targets.normal, impl_->placeholder_rgba32f), VK_IMAGE_LAYOUT_GENERAL},
+        {VK_NULL_HANDLE, or_placeholder(targets.stats, impl_->placeholder_r32ui), VK_IMAGE_LAYOUT_GENERAL},
+        {VK_NULL_HANDLE, or_placeholder(targets.hw_depth, impl_->placeholder_r32f), VK_IMAGE_LAYOUT_GENERAL}};
+    VkWriteDescriptorSet writes[8] = {};
+    for (std::uint32_t i = 0; i < 8; ++i) {
         writes[i].sType = VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET;
         writes[i].dstSet = binding.set;
         writes[i].dstBinding = i;
@@ -118,14 +148,18 @@ Result<TraceBinding> Tracer::bind(const GpuAdf& adf, const TraceTargets& targets
     writes[L::BINDING_LEAVES].pBufferInfo = &leaves;
     writes[L::BINDING_CORNERS].descriptorType = VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER;
     writes[L::BINDING_CORNERS].pImageInfo = &corners;
-    for (std::uint32_t i = 0; i < 4; ++i) {
+    for (std::uint32_t i = 0; i < 5; ++i) {
         writes[L::BINDING_COLOUR + i].descriptorType = VK_DESCRIPTOR_TYPE_STORAGE_IMAGE;
         writes[L::BINDING_COLOUR + i].pImageInfo = &images[i];
     }
-    vkUpdateDescriptorSets(device, 7, writes, 0, nullptr);
+    vkUpdateDescriptorSets(device, 8, writes, 0, nullptr);
     binding.mode = adf.mode;
     binding.width = targets.width;
     binding.height = targets.height;
+    binding.has_depth = targets.depth != VK_NULL_HANDLE;
+    binding.has_normal = targets.normal != VK_NULL_HANDLE;
+    binding.has_stats = targets.stats != VK_NULL_HANDLE;
+    binding.has_hw_depth = targets.hw_depth != VK_NULL_HANDLE;
     return binding;
 }
 
@@ -134,24 +168,102 @@ void Tracer::unbind(TraceBinding& binding) {
     binding.set = VK_NULL_HANDLE;
 }
 
+TraceCamera trace_camera(const Camera& camera, std::uint32_t width, std::uint32_t height) {
+    const RayFrame frame = ray_frame(camera, int(width), int(height));
+    TraceCamera c;
+    c.eye = frame.origin;
+    c.forward = frame.forward;
+    c.right = frame.right * (frame.tan_half_fov * frame.aspect);
+    c.up = frame.up * frame.tan_half_fov;
+    // The matching Vulkan matrices, for the hw_depth output: near and far bracket the scene
+    // generously around the target.
+    const float distance = glm::length(camera.target - camera.eye);
+    glm::mat4 projection = glm::perspectiveRH_ZO(glm::radians(camera.fov_degrees), frame.aspect,
+                                                 1e-3f * distance, 1e3f * distance);
+    projection[1][1] *= -1.0f;
+    c.view_projection = projection * glm::lookAtRH(camera.eye, camera.target, camera.up);
+    return c;
+}
+
+Result<TraceCamera> trace_camera(const glm::mat4& view, const glm::mat4& projection) {
+    const glm::dmat4 view_projection = glm::dmat4(projection) * glm::dmat4(view);
+    const glm::dmat4 inverse = glm::inverse(view_projection);
+    const glm::dvec3 eye = glm::dvec3(glm::inverse(glm::dmat4(view))[3]);
+    // Points on the far plane (NDC z = 1), Vulkan's NDC y pointing down: the direction to them
+    // is affine in the pixel coordinates for every perspective projection.
+    auto direction = [&](double x, double y) {
+        const glm::dvec4 p = inverse * glm::dvec4(x, -y, 1.0, 1.0);
+        return glm::dvec3(p) / p.w - eye;
+    };
+    const glm::dvec3 centre = direction(0, 0);
+    TraceCamera c;
+    c.eye = glm::vec3(eye);
+    c.forward = glm::vec3(centre);
+    c.right = glm::vec3(direction(1, 0) - centre);
+    c.up = glm::vec3(direction(0, 1) - centre);
+    c.view_projection = glm::mat4(view_projection);
+    for (const glm::vec3& v : {c.eye, c.forward, c.right, c.up})
+        if (!std::isfinite(v.x) || !std::isfinite(v.y) || !std::isfinite(v.z))
+            return Error{"the view and projection matrices do not describe a perspective camera (not invertible?)"};
+    if (glm::length(glm::cross(c.right, c.up)) < 1e-12f * glm::dot(c.forward, c.forward))
+        return Error{"the projection matrix maps the image to a line or a point"};
+    return c;
+}
+
+Status Tracer::record(VkCommandBuffer cmd, const TraceBinding& binding, const GpuAdf& adf, const Camera& camera,
+                      const TraceOptions& options) const {
+    if (Status s = validate(camera); !s) return s;
+    return record(cmd, binding, adf, trace_camera(camera, binding.width, binding.height), options);
+}
+
 Status Tracer::record(VkCommandBuffer cmd, const TraceBinding& binding, const GpuAdf& adf,
-                      const Camera& camera, const TraceOptions& options) const {
+                      const TraceCamera& camera, const TraceOptions& options, const glm::mat4& model) const {
     if (!binding.set) return Error{"the trace binding is empty"};
     if (binding.mode != adf.mode) return Error{"the trace binding was made for another ADF"};
-    if (Status s = validate(camera); !s) return s;
     if (Status s = validate(options); !s) return s;
+    if ((options.depth && !binding.has_depth) || (options.normal && !binding.has_normal) ||
+        (options.stats && !binding.has_stats) || (options.hw_depth && !binding.has_hw_depth))
+        return Error{"an output is switched on in TraceOptions but its target was not given to Tracer::bind"};
 
-    const RayFrame frame = ray_frame(camera, int(binding.width), int(binding.height));
+    // The model transform must be a similarity: equal column lengths, orthogonal, no mirror.
+    const glm::dmat4 m(model);
+    const glm::dvec3 c0(m[0]), c1(m[1]), c2(m[2]);
+    const double scale = glm::length(c0);
+    const double tolerance = 1e-4 * scale;
+    if (!std::isfinite(scale) || !(scale > 0.0) || std::fabs(glm::length(c1) - scale) > tolerance ||
+        std::fabs(glm::length(c2) - scale) > tolerance || std::fabs(glm::dot(c0, c1)) > tolerance * scale ||
+        std::fabs(glm::dot(c0, c2)) > tolerance * scale || std::fabs(glm::dot(c1, c2)) > tolerance * scale ||
+        glm::determinant(glm::dmat3(m)) <= 0.0 || m[0][3] != 0.0 || m[1][3] != 0.0 || m[2][3] != 0.0)
+        return Error{"the model transform must be a rotation, a translation and a uniform scale (no shear, no mirror)"};
+    for (const glm::vec3& v : {camera.eye, camera.forward, camera.right, camera.up})
+        if (!std::isfinite(v.x) || !std::isfinite(v.y) || !std::isfinite(v.z)) return Error{"the camera is not finite"};
+
+    // World -> ADF root units: p_local = (M^-1 p - root_min) / root_size.
+    const glm::dmat3 rotation = glm::dmat3(m) / scale;
+    const glm::dvec3 translation(m[3]);
+    const double root = adf.root_size;
+    auto to_local_point = [&](const glm::dvec3& p) {
+        return (glm::transpose(rotation) * (p - translation) / scale - adf.root_min) / root;
+    };
+    auto to_local_vector = [&](const glm::dvec3& v) { return glm::transpose(rotation) * v / (scale * root); };
+    // ADF root units -> clip space, for the hw_depth output.
+    glm::dmat4 root_to_model = glm::translate(glm::dmat4(1.0), adf.root_min);
+    root_to_model = glm::scale(root_to_model, glm::dvec3(root));
+    const glm::dmat4 to_clip = glm::dmat4(camera.view_projection) * m * root_to_model;
+    const glm::quat q = glm::quat_cast(glm::mat3(rotation));
+
     L::TraceParams params{};
-    params.eye = glm::vec4(frame.origin, frame.tan_half_fov);
-    params.forward = glm::vec4(frame.forward, frame.aspect);
-    params.right = glm::vec4(frame.right, options.hit_epsilon);
-    params.up = glm::vec4(frame.up, options.step_scale);
-    params.root = glm::vec4(glm::vec3(adf.root_min), float(adf.root_size));
-    params.size = glm::uvec4(binding.width, binding.height, options.max_steps, std::uint32_t(options.view));
+    params.eye = glm::vec4(glm::vec3(to_local_point(glm::dvec3(camera.eye))), options.hit_epsilon);
+    params.forward = glm::vec4(glm::vec3(to_local_vector(glm::dvec3(camera.forward))), options.step_scale);
+    params.right = glm::vec4(glm::vec3(to_local_vector(glm::dvec3(camera.right))), float(root * scale));
+    params.up = glm::vec4(glm::vec3(to_local_vector(glm::dvec3(camera.up))), 0.0f);
+    params.depth_z = glm::vec4(to_clip[0][2], to_clip[1][2], to_clip[2][2], to_clip[3][2]);
+    params.depth_w = glm::vec4(to_clip[0][3], to_clip[1][3], to_clip[2][3], to_clip[3][3]);
+    params.rotation = glm::vec4(q.x, q.y, q.z, q.w);
     const std::uint32_t outputs = (options.depth ? L::OUTPUT_DEPTH : 0u) | (options.normal ? L::OUTPUT_NORMAL : 0u) |
-                                  (options.stats ? L::OUTPUT_STATS : 0u);
-    params.options = glm::uvec4(outputs, adf.max_level, 0u, 0u);
+                                  (options.stats ? L::OUTPUT_STATS : 0u) | (options.hw_depth ? L::OUTPUT_HW_DEPTH : 0u);
+    params.size = glm::uvec4(binding.width, binding.height, options.max_steps | (std::uint32_t(options.view) << 16),
+                             outputs | (adf.max_level << 8));
 
     vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, impl_->pipeline.pipelines[std::uint32_t(adf.mode)]);
     vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, impl_->pipeline.layout, 0, 1, &binding.set, 0,

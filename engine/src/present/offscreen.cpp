@@ -12,7 +12,7 @@ struct OffscreenRenderer::Impl {
     Context* context = nullptr;
     Tracer* tracer = nullptr;
     std::uint32_t width = 0, height = 0;
-    GpuImage colour, depth, normal, stats;
+    GpuImage colour, depth, normal, stats, hw_depth;
     VkQueryPool queries = VK_NULL_HANDLE;
     TraceBinding binding;
     VkBuffer bound_nodes = VK_NULL_HANDLE;  // the ADF `binding` was made for
@@ -20,7 +20,7 @@ struct OffscreenRenderer::Impl {
     ~Impl() {
         if (!context) return;
         if (binding.set) tracer->unbind(binding);
-        for (GpuImage* image : {&colour, &depth, &normal, &stats}) destroy_image(*context, *image);
+        for (GpuImage* image : {&colour, &depth, &normal, &stats, &hw_depth}) destroy_image(*context, *image);
         if (queries) vkDestroyQueryPool(context->device(), queries, context->allocator());
     }
 };
@@ -48,7 +48,8 @@ Result<std::unique_ptr<OffscreenRenderer>> OffscreenRenderer::create(Context& co
     for (const Target& t : {Target{&impl->colour, VK_FORMAT_R8G8B8A8_UNORM, "colour image"},
                             Target{&impl->depth, VK_FORMAT_R32_SFLOAT, "depth image"},
                             Target{&impl->normal, VK_FORMAT_R32G32B32A32_SFLOAT, "normal image"},
-                            Target{&impl->stats, VK_FORMAT_R32_UINT, "statistics image"}}) {
+                            Target{&impl->stats, VK_FORMAT_R32_UINT, "statistics image"},
+                            Target{&impl->hw_depth, VK_FORMAT_R32_SFLOAT, "hardware depth image"}}) {
         auto image = create_image(context, VK_IMAGE_TYPE_2D, t.format, extent, usage, t.what);
         if (!image) return image.error();
         *t.image = image.value();
@@ -68,10 +69,17 @@ Result<std::unique_ptr<OffscreenRenderer>> OffscreenRenderer::create(Context& co
 
 Result<Frame> OffscreenRenderer::render(const GpuAdf& adf, const Camera& camera, const TraceOptions& options,
                                         FrameTiming* timing, bool read_back) {
+    if (Status s = validate(camera); !s) return s.error();
+    return render(adf, trace_camera(camera, impl_->width, impl_->height), options, timing, read_back);
+}
+
+Result<Frame> OffscreenRenderer::render(const GpuAdf& adf, const TraceCamera& camera, const TraceOptions& options,
+                                        FrameTiming* timing, bool read_back, const glm::mat4& model) {
     Impl& r = *impl_;
     if (r.bound_nodes != adf.nodes.buffer || !r.binding.set) {
         if (r.binding.set) r.tracer->unbind(r.binding);
-        auto binding = r.tracer->bind(adf, {r.colour.view, r.depth.view, r.normal.view, r.stats.view, r.width, r.height});
+        auto binding = r.tracer->bind(
+            adf, {r.colour.view, r.depth.view, r.normal.view, r.stats.view, r.width, r.height, r.hw_depth.view});
         if (!binding) return binding.error();
         r.binding = binding.value();
         r.bound_nodes = adf.nodes.buffer;
@@ -84,13 +92,13 @@ Result<Frame> OffscreenRenderer::render(const GpuAdf& adf, const Camera& camera,
         // order this frame after the previous frame's dispatch and read-back.
         const ImageUse before{VK_IMAGE_LAYOUT_UNDEFINED,
                               VK_PIPELINE_STAGE_TRANSFER_BIT | VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, 0};
-        for (GpuImage* image : {&r.colour, &r.depth, &r.normal, &r.stats})
+        for (GpuImage* image : {&r.colour, &r.depth, &r.normal, &r.stats, &r.hw_depth})
             image_barrier(cmd, image->image, before, kImageComputeStorageWrite);
         if (r.queries) {
             vkCmdResetQueryPool(cmd, r.queries, 0, 2);
             vkCmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, r.queries, 0);
         }
-        recorded = r.tracer->record(cmd, r.binding, adf, camera, options);
+        recorded = r.tracer->record(cmd, r.binding, adf, camera, options, model);
         if (r.queries) vkCmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_BOTTOM_OF_PIPE_BIT, r.queries, 1);
     });
     const auto end = std::chrono::steady_clock::now();
@@ -136,6 +144,11 @@ Result<Frame> OffscreenRenderer::render(const GpuAdf& adf, const Camera& camera,
         if (Status s = read_image_2d(*r.context, r.stats, VK_IMAGE_LAYOUT_GENERAL, bytes); !s) return s.error();
         frame.stats.resize(pixels);
         std::memcpy(frame.stats.data(), bytes.data(), pixels * sizeof(std::uint32_t));
+    }
+    if (options.hw_depth) {
+        if (Status s = read_image_2d(*r.context, r.hw_depth, VK_IMAGE_LAYOUT_GENERAL, bytes); !s) return s.error();
+        frame.hw_depth.resize(pixels);
+        std::memcpy(frame.hw_depth.data(), bytes.data(), pixels * sizeof(float));
     }
     return frame;
 }

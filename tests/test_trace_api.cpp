@@ -1,0 +1,163 @@
+// The embedding side of the tracer: cameras given as the host's matrices, model transforms,
+// the hardware-depth output, optional targets.
+#include <cmath>
+
+#include <glm/gtc/matrix_transform.hpp>
+#include <gtest/gtest.h>
+
+#include "support.h"
+#include "vkadf/adf.h"
+#include "vkadf/tracer.h"
+
+using namespace vkadf;
+
+namespace {
+
+struct Scene {
+    std::unique_ptr<Context> context;
+    std::unique_ptr<Tracer> tracer;
+    std::unique_ptr<OffscreenRenderer> renderer;
+    Adf adf;
+    GpuAdf gpu;
+    ~Scene() {
+        renderer.reset();
+        tracer.reset();
+        if (context) destroy_gpu_adf(*context, gpu);
+    }
+};
+
+constexpr int kSize = 96;
+
+std::unique_ptr<Scene> make_scene() {
+    auto scene = std::make_unique<Scene>();
+    auto mesh = load_gltf(test::sample_mesh());
+    EXPECT_TRUE(mesh.ok());
+    auto oracle = DistanceOracle::create(mesh.value());
+    BuildParams params;
+    params.max_level = 6;
+    auto adf = build_adf(*oracle.value(), params);
+    EXPECT_TRUE(adf.ok());
+    scene->adf = std::move(adf.value());
+    scene->context = test::validated_context();
+    if (!scene->context) return nullptr;
+    auto gpu = upload_adf(*scene->context, scene->adf);
+    EXPECT_TRUE(gpu.ok()) << gpu.message();
+    scene->gpu = gpu.value();
+    auto tracer = Tracer::create(*scene->context);
+    EXPECT_TRUE(tracer.ok()) << tracer.message();
+    scene->tracer = std::move(tracer.value());
+    auto renderer = OffscreenRenderer::create(*scene->context, *scene->tracer, kSize, kSize);
+    EXPECT_TRUE(renderer.ok()) << renderer.message();
+    scene->renderer = std::move(renderer.value());
+    return scene;
+}
+
+Camera orbit(const Adf& adf) { return orbit_camera(*parse_orbit("orbit:30,20,1.6"), adf.bbox_min, adf.bbox_max); }
+
+glm::mat4 vulkan_projection(const Camera& camera, float aspect, float near, float far) {
+    glm::mat4 p = glm::perspectiveRH_ZO(glm::radians(camera.fov_degrees), aspect, near, far);
+    p[1][1] *= -1.0f;
+    return p;
+}
+
+}  // namespace
+
+TEST(TraceApi, HostMatricesGiveTheSameImageAsTheOrbitCamera) {
+    auto scene = make_scene();
+    ASSERT_TRUE(scene);
+    const Camera camera = orbit(scene->adf);
+    auto reference = scene->renderer->render(scene->gpu, camera, TraceOptions{});
+    ASSERT_TRUE(reference.ok()) << reference.message();
+    const glm::mat4 view = glm::lookAtRH(camera.eye, camera.target, camera.up);
+    auto from_matrices = trace_camera(view, vulkan_projection(camera, 1.0f, 0.1f, 1000.0f));
+    ASSERT_TRUE(from_matrices.ok()) << from_matrices.message();
+    auto frame = scene->renderer->render(scene->gpu, from_matrices.value(), TraceOptions{});
+    ASSERT_TRUE(frame.ok()) << frame.message();
+    std::size_t hits = 0, differ = 0;
+    for (std::size_t p = 0; p < frame->depth.size(); ++p) {
+        const bool a = std::isfinite(frame->depth[p]), b = std::isfinite(reference->depth[p]);
+        differ += a != b;
+        if (a && b) {
+            ++hits;
+            EXPECT_NEAR(frame->depth[p], reference->depth[p], 1e-3f * reference->depth[p]);
+        }
+    }
+    EXPECT_GT(hits, std::size_t(kSize * kSize / 10));
+    EXPECT_LE(differ, 2u);
+    EXPECT_FALSE(trace_camera(glm::mat4(0.0f), glm::mat4(1.0f)).ok());
+    test::expect_validation_clean(*scene->context);
+}
+
+TEST(TraceApi, ModelTransformMovesTheAdfRigidly) {
+    auto scene = make_scene();
+    ASSERT_TRUE(scene);
+    const Camera camera = orbit(scene->adf);
+    auto reference = scene->renderer->render(scene->gpu, camera, TraceOptions{});
+    ASSERT_TRUE(reference.ok());
+    // Move, turn and double the model, and the camera with it: the picture stays, the
+    // depths double and the normals turn.
+    glm::mat4 model = glm::translate(glm::mat4(1.0f), glm::vec3(3.0f, -1.0f, 2.0f));
+    model = glm::rotate(model, 0.7f, glm::normalize(glm::vec3(0.3f, 1.0f, -0.2f)));
+    model = glm::scale(model, glm::vec3(2.0f));
+    Camera moved = camera;
+    moved.eye = glm::vec3(model * glm::vec4(camera.eye, 1.0f));
+    moved.target = glm::vec3(model * glm::vec4(camera.target, 1.0f));
+    moved.up = glm::normalize(glm::vec3(model * glm::vec4(camera.up, 0.0f)));
+    auto frame = scene->renderer->render(scene->gpu, trace_camera(moved, kSize, kSize), TraceOptions{}, nullptr,
+                                         true, model);
+    ASSERT_TRUE(frame.ok()) << frame.message();
+    const glm::mat3 rotation = glm::mat3(model) / 2.0f;
+    std::size_t compared = 0, differ = 0;
+    for (std::size_t p = 0; p < frame->depth.size(); ++p) {
+        const bool a = std::isfinite(frame->depth[p]), b = std::isfinite(reference->depth[p]);
+        differ += a != b;
+        if (!a || !b) continue;
+        ++compared;
+        EXPECT_NEAR(frame->depth[p], 2.0f * reference->depth[p], 2e-3f * reference->depth[p]);
+        EXPECT_GT(glm::dot(frame->normal[p], rotation * reference->normal[p]), 0.999f);
+    }
+    EXPECT_GT(compared, std::size_t(kSize * kSize / 10));
+    EXPECT_LE(differ, 3u);
+    // Shear or mirror: refused.
+    auto sheared = scene->renderer->render(scene->gpu, trace_camera(camera, kSize, kSize), TraceOptions{}, nullptr,
+                                           true, glm::scale(glm::mat4(1.0f), glm::vec3(1.0f, 2.0f, 1.0f)));
+    EXPECT_FALSE(sheared.ok());
+    test::expect_validation_clean(*scene->context);
+}
+
+TEST(TraceApi, HardwareDepthIsTheProjectedHitPoint) {
+    auto scene = make_scene();
+    ASSERT_TRUE(scene);
+    const Camera camera = orbit(scene->adf);
+    const TraceCamera tc = trace_camera(camera, kSize, kSize);
+    TraceOptions options;
+    options.hw_depth = true;
+    auto frame = scene->renderer->render(scene->gpu, tc, options);
+    ASSERT_TRUE(frame.ok()) << frame.message();
+    const RayFrame rays = ray_frame(camera, kSize, kSize);
+    std::size_t hits = 0;
+    for (int j = 0; j < kSize; ++j)
+        for (int i = 0; i < kSize; ++i) {
+            const std::size_t p = std::size_t(j) * kSize + i;
+            if (!std::isfinite(frame->depth[p])) {
+                EXPECT_EQ(frame->hw_depth[p], 1.0f);
+                continue;
+            }
+            ++hits;
+            const glm::vec3 hit = rays.origin + frame->depth[p] * ray_direction(rays, i, j, kSize, kSize);
+            const glm::vec4 clip = tc.view_projection * glm::vec4(hit, 1.0f);
+            EXPECT_NEAR(frame->hw_depth[p], clip.z / clip.w, 1e-5f);
+            EXPECT_GT(frame->hw_depth[p], 0.0f);
+            EXPECT_LT(frame->hw_depth[p], 1.0f);
+        }
+    EXPECT_GT(hits, std::size_t(kSize * kSize / 10));
+    test::expect_validation_clean(*scene->context);
+}
+
+TEST(TraceApi, OnlyTheColourTargetIsRequired) {
+    auto scene = make_scene();
+    ASSERT_TRUE(scene);
+    TraceTargets targets;
+    EXPECT_FALSE(scene->tracer->bind(scene->gpu, targets).ok());  // no colour view
+    test::expect_validation_clean(*scene->context);
+}
