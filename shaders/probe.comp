@@ -20,6 +20,8 @@ void main() {
     vec3 local = (points[i].xyz - params.root.xyz) / root_size;
     Leaf leaf;
     vec4 f = sample_field(local, leaf);
-    results[i] = vec4(f.x * root_size, f.yzw);
+    // The value as the tracer's steps compute it, the gradient as its shading does.
+    float value = reconstruct_value(load_cell(leaf.leaf), cell_uvw(leaf, clamp(local, vec3(0.0), vec3(1.0))), leaf.size);
+    results[i] = vec4(value * root_size, f.yzw);
     leaf_nodes[i] = leaf.node;
 }

@@ -93,6 +93,52 @@ vec4 reconstruct(Cell c, vec3 uvw, float h) {
     return vec4(F.x, F.yzw / h);
 }
 
+// The value alone, for the sphere-tracing steps: the same 7 steps without the partials, the 4
+// x-edges side by side in the lanes of a vec4 (edges (j,k) = 00, 10, 01, 11). Bit for bit the
+// value component of reconstruct() in exact arithmetic; the probe test holds the two together.
+vec4 hermite4(vec4 p0, vec4 p1, vec4 m0, vec4 m1, float s) {
+    float s2 = s * s, s3 = s2 * s;
+    return (2.0 * s3 - 3.0 * s2 + 1.0) * p0 + (s3 - 2.0 * s2 + s) * m0 + (-2.0 * s3 + 3.0 * s2) * p1 +
+           (s3 - s2) * m1;
+}
+
+float reconstruct_value(Cell c, vec3 uvw, float h) {
+    // Corners (0,j,k) and (1,j,k) of the four x-edges.
+    vec4 a0 = vec4(c.v[0].x, c.v[2].x, c.v[4].x, c.v[6].x), a1 = vec4(c.v[1].x, c.v[3].x, c.v[5].x, c.v[7].x);
+    if (TRILINEAR_DISTANCE) {
+        vec4 F = a0 + (a1 - a0) * uvw.x;
+        vec2 Fk = F.xz + (F.yw - F.xz) * uvw.y;
+        return Fk.x + (Fk.y - Fk.x) * uvw.z;
+    }
+    vec4 gx0 = vec4(c.v[0].y, c.v[2].y, c.v[4].y, c.v[6].y), gx1 = vec4(c.v[1].y, c.v[3].y, c.v[5].y, c.v[7].y);
+    vec4 gy0 = vec4(c.v[0].z, c.v[2].z, c.v[4].z, c.v[6].z), gy1 = vec4(c.v[1].z, c.v[3].z, c.v[5].z, c.v[7].z);
+    vec4 gz0 = vec4(c.v[0].w, c.v[2].w, c.v[4].w, c.v[6].w), gz1 = vec4(c.v[1].w, c.v[3].w, c.v[5].w, c.v[7].w);
+    vec4 F = hermite4(a0, a1, h * gx0, h * gx1, uvw.x);
+    vec4 Gy, Gz;
+    if (MODE == MODE_PSEUDO_TRICUBIC) {
+        Gy = gy0 + (gy1 - gy0) * uvw.x;
+        Gz = gz0 + (gz1 - gz0) * uvw.x;
+    } else {
+        vec4 fxy0 = vec4(c.m[0].x, c.m[2].x, c.m[4].x, c.m[6].x), fxy1 = vec4(c.m[1].x, c.m[3].x, c.m[5].x, c.m[7].x);
+        vec4 fxz0 = vec4(c.m[0].y, c.m[2].y, c.m[4].y, c.m[6].y), fxz1 = vec4(c.m[1].y, c.m[3].y, c.m[5].y, c.m[7].y);
+        vec4 fyz0 = vec4(c.m[0].z, c.m[2].z, c.m[4].z, c.m[6].z), fyz1 = vec4(c.m[1].z, c.m[3].z, c.m[5].z, c.m[7].z);
+        vec4 fxyz0 = vec4(c.m[0].w, c.m[2].w, c.m[4].w, c.m[6].w), fxyz1 = vec4(c.m[1].w, c.m[3].w, c.m[5].w, c.m[7].w);
+        Gy = hermite4(gy0, gy1, h * fxy0, h * fxy1, uvw.x);
+        Gz = hermite4(gz0, gz1, h * fxz0, h * fxz1, uvw.x);
+        vec4 Gyz = hermite4(fyz0, fyz1, h * fxyz0, h * fxyz1, uvw.x);
+        // y steps for the z-derivative carry Gyz as its tangent (tricubic only).
+        vec2 Gzk = hermite4(vec4(Gz.xz, 0.0, 0.0), vec4(Gz.yw, 0.0, 0.0), vec4(h * Gyz.xz, 0.0, 0.0),
+                            vec4(h * Gyz.yw, 0.0, 0.0), uvw.y).xy;
+        vec2 Fk = hermite4(vec4(F.xz, 0.0, 0.0), vec4(F.yw, 0.0, 0.0), vec4(h * Gy.xz, 0.0, 0.0),
+                           vec4(h * Gy.yw, 0.0, 0.0), uvw.y).xy;
+        return hermite4(vec4(Fk.x), vec4(Fk.y), vec4(h * Gzk.x), vec4(h * Gzk.y), uvw.z).x;
+    }
+    vec2 Fk = hermite4(vec4(F.xz, 0.0, 0.0), vec4(F.yw, 0.0, 0.0), vec4(h * Gy.xz, 0.0, 0.0),
+                       vec4(h * Gy.yw, 0.0, 0.0), uvw.y).xy;
+    vec2 Gzk = Gz.xz + (Gz.yw - Gz.xz) * uvw.y;
+    return hermite4(vec4(Fk.x), vec4(Fk.y), vec4(h * Gzk.x), vec4(h * Gzk.y), uvw.z).x;
+}
+
 // The field at a point (root units) with a full descent: for the refinement and the probe.
 vec4 sample_field(vec3 local, out Leaf leaf) {
     local = clamp(local, vec3(0.0), vec3(1.0));

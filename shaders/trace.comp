@@ -67,7 +67,7 @@ Hit trace(vec3 o, vec3 d) {
         if (leaf.type == NODE_LEAF_SURFACE) {
             cell = load_cell(leaf.leaf);
             while (h.steps < max_steps) {
-                float f = reconstruct(cell, cell_uvw(leaf, o + t * d), leaf.size).x;
+                float f = reconstruct_value(cell, cell_uvw(leaf, o + t * d), leaf.size);
                 h.steps++;
                 if (f < eps) {
                     h.hit = true;
