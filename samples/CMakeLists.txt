@@ -4,3 +4,5 @@ if(TARGET glfw)
 else()
   message(STATUS "vkadf: GLFW not found (libglfw3-dev): vkadf-viewer is not built")
 endif()
+
+add_subdirectory(embed)

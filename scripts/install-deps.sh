@@ -8,7 +8,8 @@ packages=(
   glslang-tools glslang-dev spirv-tools
   libglfw3-dev libglm-dev libtinygltf-dev libopenimageio-dev libembree-dev
   nlohmann-json3-dev zlib1g-dev
-  libgtest-dev xvfb xauth
+  libgtest-dev xvfb xauth jq
+  libopenvdb-dev libboost-dev libboost-iostreams-dev libtbb-dev
 )
 missing=()
 for p in "${packages[@]}"; do

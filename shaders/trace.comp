@@ -86,7 +86,7 @@ Hit trace(vec3 o, vec3 d) {
     // Newton steps on g(t) = F(o + t d) within [t_prev, t + eps], on the hit cell.
     float t_lo = t_prev, t_hi = t + eps;
     vec4 f = vec4(0.0);
-    for (int i = 0; i < 3; ++i) {
+    for (int i = 0; i < 2; ++i) {
         f = reconstruct(cell, cell_uvw(leaf, o + t * d), leaf.size);
         float slope = dot(f.yzw, d);
         if (abs(slope) > 1e-3) t = clamp(t - f.x / slope, t_lo, t_hi);

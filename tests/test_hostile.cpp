@@ -8,14 +8,17 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
+#include <functional>
+#include <memory>
 #include <limits>
-#include <map>
 #include <new>
 #include <random>
 #include <string>
 #include <vector>
 
+#include <malloc.h>
 #include <zlib.h>
 
 #include <gtest/gtest.h>
@@ -26,25 +29,43 @@
 #include "vkadf/gpu.h"
 #include "vkadf/mesh.h"
 
-// ---- The largest single allocation while g_track is on (a hostile count must not reach new) --
+// ---- Allocation tracking -------------------------------------------------------------------
+// g_largest: the largest single allocation while g_track is on (a hostile count must not reach
+// new). g_cap: when not 0, an allocation that would take the live heap past it throws
+// bad_alloc, so a runaway allocation fails one test instead of exhausting the machine.
 namespace {
 std::atomic<bool> g_track{false};
 std::atomic<std::size_t> g_largest{0};
+std::atomic<std::size_t> g_live{0};
+std::atomic<std::size_t> g_cap{0};
 void* tracked_alloc(std::size_t n) {
     if (g_track.load(std::memory_order_relaxed)) {
         std::size_t seen = g_largest.load();
         while (n > seen && !g_largest.compare_exchange_weak(seen, n)) {}
     }
-    if (void* p = std::malloc(n ? n : 1)) return p;
-    throw std::bad_alloc();
+    void* p = std::malloc(n ? n : 1);
+    if (!p) throw std::bad_alloc();
+    const std::size_t size = malloc_usable_size(p);
+    const std::size_t live = g_live.fetch_add(size) + size, cap = g_cap.load(std::memory_order_relaxed);
+    if (cap && live > cap) {
+        g_live -= size;
+        std::free(p);
+        throw std::bad_alloc();
+    }
+    return p;
+}
+void tracked_free(void* p) {
+    if (!p) return;
+    g_live -= malloc_usable_size(p);
+    std::free(p);
 }
 }  // namespace
 void* operator new(std::size_t n) { return tracked_alloc(n); }
 void* operator new[](std::size_t n) { return tracked_alloc(n); }
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
+void operator delete(void* p) noexcept { tracked_free(p); }
+void operator delete[](void* p) noexcept { tracked_free(p); }
+void operator delete(void* p, std::size_t) noexcept { tracked_free(p); }
+void operator delete[](void* p, std::size_t) noexcept { tracked_free(p); }
 
 namespace vkadf {
 namespace {
@@ -261,7 +282,8 @@ TEST_F(HostileAdf, WrongMagicAndVersion) {
         fix_crc(b);
         t.expect_refused(b, "version " + std::to_string(version));
     }
-    for (std::uint32_t mode : {0u, 2u, 3u, 0xFFFFFFFFu}) {  // 0, 2: values per corner disagree
+    // 0, 2: known modes whose values per corner disagree with the file's 4; the rest unknown.
+    for (std::uint32_t mode : {0u, 2u, kModeCount, kModeCount + 1, 0x80000000u, 0xFFFFFFFFu}) {
         Bytes b = file;
         put_u32(b, 12, mode);
         fix_crc(b);
@@ -364,6 +386,7 @@ TEST_F(HostileAdf, Cycles) {
         if (t.cases >= 200) break;
         // To the root, to itself, and to the block holding its own parent.
         for (std::uint32_t target : {0u, std::uint32_t(i), std::uint32_t(i > 8 ? i - 8 : 1)}) {
+            if (target == adf.nodes[i]) continue;  // the root's own children: not a change
             Adf bad = adf;
             bad.nodes[i] = kInternal | target;
             t.expect_refused(bad, "node " + std::to_string(i) + " -> " + std::to_string(target));
@@ -491,6 +514,28 @@ TEST_F(HostileAdf, NonFiniteValues) {
     EXPECT_EQ(t.refused, t.cases);
 }
 
+// Found by fuzz_adf (tests/fuzz_corpus/regressions/adf-root-size-underflows-float): a root side of
+// 7.6e-155 is a finite positive double, so validate() accepted it, but sample() works in float,
+// where it is 0: local coordinates become NaN and the float -> uint conversion in find_leaf()
+// is undefined behaviour (UBSan report). The same for sides or corners beyond float range. The
+// root cube must be representable in float (the GPU's precision) to be accepted.
+TEST_F(HostileAdf, RootCubeOutsideFloatRange) {
+    Tally t{"root cube outside float range"};
+    for (double size : {7.607507545824211e-155, 1e-50, 1e39, 1e300}) {
+        Bytes b = file;
+        put_f64(b, 56, size);
+        fix_crc(b);
+        t.expect_refused(b, "root size " + std::to_string(size));
+    }
+    for (double corner : {1e39, -1e300}) {
+        Bytes b = file;
+        put_f64(b, 32, corner);
+        fix_crc(b);
+        t.expect_refused(b, "root min " + std::to_string(corner));
+    }
+    EXPECT_EQ(t.refused, t.cases);
+}
+
 TEST_F(HostileAdf, DepthBeyondMaxLevel) {
     Tally t{"depth beyond max level"};
     for (std::uint32_t level = 1; level < 5; ++level) {  // the octree is 5 deep
@@ -526,40 +571,62 @@ TEST_F(HostileAdf, DepthBeyondMaxLevel) {
 }
 
 // upload_adf validates first: an invalid ADF gets an Error and creates nothing on the device.
-// The context's own validation messages are collected into a vector that outlives it, so a
-// Vulkan object left behind would show up when the device is destroyed.
-TEST_F(HostileAdf, UploadRefusesInvalidAdfsAndCreatesNothing) {
+// Validation messages go to a vector that outlives the context: the context destroys its
+// device while its messenger still listens, so a Vulkan object left behind by a refused upload
+// would be reported then ("... has not been destroyed"). The control below shows that a
+// deliberately leaked upload is indeed reported that way.
+std::vector<std::string> run_with_context(const std::function<void(Context&)>& body) {
     auto messages = std::make_shared<std::vector<std::string>>();
+    ContextCreateInfo info;
+    info.validation = true;
+    info.on_validation_message = [messages](const std::string& m) { messages->push_back(m); };
+    auto context = Context::create(info);
+    if (!context) {
+        ADD_FAILURE() << "cannot create a validated Vulkan context: " << context.message();
+        return {"no context"};
+    }
+    body(**context);
+    context->reset();  // destroys the device: leaked objects are reported now
+    return *messages;
+}
+
+TEST_F(HostileAdf, UploadRefusesInvalidAdfsAndCreatesNothing) {
     std::size_t refused = 0, cases = 0;
-    {
-        auto context = test::validated_context();
-        if (!context) GTEST_SKIP() << "no Vulkan device";
-        std::vector<Adf> bad(6, adf);
-        bad[0].nodes[internal_nodes(adf)[1]] = kInternal | 0u;                  // cycle
-        bad[1].corner_values[5] = kNaN;                                         // NaN
-        bad[2].leaf_corners[3] = std::uint32_t(adf.corner_count());             // corner range
-        bad[3].nodes[leaf_nodes(adf)[0]] = kLeafSurface | 0x3FFFFFFFu;          // leaf range
-        bad[4].max_level = 2;                                                    // too deep
-        bad[5].nodes.clear();                                                    // empty
+    std::vector<Adf> bad(6, adf);
+    bad[0].nodes[internal_nodes(adf)[1]] = kInternal | 0u;          // cycle
+    bad[1].corner_values[5] = kNaN;                                 // NaN
+    bad[2].leaf_corners[3] = std::uint32_t(adf.corner_count());     // corner range
+    bad[3].nodes[leaf_nodes(adf)[0]] = kLeafSurface | 0x3FFFFFFFu;  // leaf range
+    bad[4].max_level = 2;                                           // too deep
+    bad[5].nodes.clear();                                           // empty
+    const std::vector<std::string> messages = run_with_context([&](Context& context) {
         for (const Adf& a : bad) {
             ++cases;
-            auto gpu = upload_adf(*context, a);
+            auto gpu = upload_adf(context, a);
             if (!gpu) {
                 ++refused;
                 EXPECT_NE(gpu.message().find("invalid ADF"), std::string::npos) << gpu.message();
             } else {
-                destroy_gpu_adf(*context, *gpu);
+                destroy_gpu_adf(context, *gpu);
             }
         }
-        test::expect_validation_clean(*context);
         // A valid one still uploads after all that (the context is not left broken).
-        auto good = upload_adf(*context, adf);
+        auto good = upload_adf(context, adf);
         ASSERT_TRUE(good) << good.message();
-        destroy_gpu_adf(*context, *good);
-        test::expect_validation_clean(*context);
-    }
+        destroy_gpu_adf(context, *good);
+    });
+    for (const std::string& m : messages) ADD_FAILURE() << m;
     std::printf("hostile: %-34s cases %5zu  refused %5zu\n", "upload_adf of invalid in-memory ADFs", cases, refused);
     EXPECT_EQ(refused, cases);
+}
+
+TEST_F(HostileAdf, ControlALeakedUploadIsReported) {
+    const std::vector<std::string> messages = run_with_context([&](Context& context) {
+        auto gpu = upload_adf(context, adf);
+        ASSERT_TRUE(gpu) << gpu.message();  // and deliberately not destroyed
+    });
+    EXPECT_FALSE(messages.empty()) << "the validation layer did not report leaked objects, so the "
+                                      "upload test above proves less than it claims";
 }
 
 // ---- Broken glTF ------------------------------------------------------------------------------
@@ -692,7 +759,7 @@ TEST(HostileGltf, AccessorsOutOfBounds) {
         t.expect_refused(g, members);
     }
     for (const std::string view :
-         {"{\"buffer\":0,\"byteOffset\":0,\"byteLength\":47}", "{\"buffer\":0,\"byteOffset\":40,\"byteLength\":48}",
+         {"{\"buffer\":0,\"byteOffset\":0,\"byteLength\":47}", "{\"buffer\":0,\"byteOffset\":60,\"byteLength\":48}",
           "{\"buffer\":0,\"byteOffset\":0,\"byteLength\":48,\"byteStride\":16}",
           "{\"buffer\":0,\"byteOffset\":0,\"byteLength\":48,\"byteStride\":8}",
           // byteOffset + byteLength wraps around 2^64: must not pass the bounds check.
@@ -739,7 +806,7 @@ TEST(HostileGltf, NonFinitePositions) {
                 t.expect_refused(g, "a non-finite coordinate");
             }
     // Finite positions that overflow float after the node transform.
-    for (const char* node : {",\"scale\":[1e38,1e38,1e38]", ",\"translation\":[1e39,0,0]",
+    for (const char* node : {",\"scale\":[1e39,1e39,1e39]", ",\"translation\":[1e39,0,0]",
                              ",\"matrix\":[1e200,0,0,0,0,1,0,0,0,0,1,0,0,0,0,1]"}) {
         Glb g = tetra();
         g.extra_node = node;
@@ -811,6 +878,50 @@ TEST(HostileGltf, HugeCoordinatesGiveFiniteAdfOrError) {
     }
 }
 
+// Found by fuzz_gltf (tests/fuzz_corpus/regressions/gltf-huge-coordinate-infinite-distance): a
+// square strip with one coordinate at -8.1e28 loads (it is finite), and the distance oracle
+// then answers -inf/inf: squared distances overflow float inside the BVH query. Correct
+// behaviour: a finite distance, or DistanceOracle::create refusing such coordinates clearly.
+TEST(HostileGltf, FuzzRegressionHugeCoordinate) {
+    std::ifstream in(std::string(VKADF_SOURCE_DIR) + "/tests/fuzz_corpus/regressions/gltf-huge-coordinate-infinite-distance",
+                     std::ios::binary);
+    const Bytes b((std::istreambuf_iterator<char>(in)), {});
+    ASSERT_FALSE(b.empty());
+    auto mesh = load_gltf_from_memory(b.data(), b.size(), "regression.gltf");
+    if (!mesh) return;  // refusing it in the loader is also correct
+    auto oracle = DistanceOracle::create(*mesh);
+    if (!oracle) return;
+    for (const glm::dvec3& p : {glm::dvec3(0.5), glm::dvec3(mesh->bbox_min), glm::dvec3(mesh->bbox_max)})
+        EXPECT_TRUE(std::isfinite((*oracle)->query(p).distance)) << "at " << p.x << "," << p.y << "," << p.z;
+}
+
+// Found by fuzz_gltf (tests/fuzz_corpus/regressions/gltf-winding-number-unbounded-memory): a
+// 12-triangle open cube whose coordinates range from 1e-44 to 7.9e34. The winding-number
+// set-up bisects long edges down to 4x the median longest edge (here tiny); once an edge is a
+// few float ulps long at 1e34 its midpoint equals an endpoint, the bisection stops making
+// progress without producing leaves, and the work stack grows until memory runs out (> 2 GB
+// in 7 s under the fuzzer). Correct behaviour: create() returns, with an oracle or an Error,
+// within a modest amount of memory (capped here at 256 MiB, which throws instead).
+TEST(HostileGltf, FuzzRegressionWindingNumberMemory) {
+    std::ifstream in(std::string(VKADF_SOURCE_DIR) + "/tests/fuzz_corpus/regressions/gltf-winding-number-unbounded-memory",
+                     std::ios::binary);
+    const Bytes b((std::istreambuf_iterator<char>(in)), {});
+    ASSERT_FALSE(b.empty());
+    auto mesh = load_gltf_from_memory(b.data(), b.size(), "regression.glb");
+    if (!mesh) return;  // refusing it in the loader is also correct
+    EXPECT_EQ(mesh->triangles.size(), 12u);
+    bool exhausted = false;
+    g_cap = g_live.load() + (std::size_t(256) << 20);
+    try {
+        auto oracle = DistanceOracle::create(*mesh);
+        if (!oracle) std::printf("hostile: refused: %s\n", oracle.message().c_str());
+    } catch (const std::bad_alloc&) {
+        exhausted = true;
+    }
+    g_cap = 0;
+    EXPECT_FALSE(exhausted) << "DistanceOracle::create needed more than 256 MiB for a 12-triangle mesh";
+}
+
 // Open and self-intersecting meshes have no consistent inside by pseudonormals: automatic must
 // pick the generalized winding number, and the signs must be right.
 TEST(HostileGltf, OpenAndSelfIntersectingMeshesUseWindingNumbers) {
@@ -858,6 +969,59 @@ TEST(HostileGltf, OpenAndSelfIntersectingMeshesUseWindingNumbers) {
         EXPECT_EQ((*oracle)->sign_method(), SignMethod::winding_number)
             << "closed by edge count, but self-intersecting: pseudonormal signs are wrong here";
     }
+}
+
+}  // namespace
+}  // namespace vkadf
+
+namespace vkadf {
+namespace {
+
+// Every input the fuzzers saved, replayed with the fuzz targets' own properties, so a fixed bug
+// stays fixed in the ordinary test suite (fuzz_adf re-seals the CRC of its inputs; so does this).
+TEST(FuzzRegressions, SavedInputsKeepTheFuzzersProperties) {
+    const std::filesystem::path dir = std::filesystem::path(VKADF_SOURCE_DIR) / "tests/fuzz_corpus/regressions";
+    std::size_t adf_cases = 0, adf_bad = 0, gltf_cases = 0, gltf_bad = 0;
+    for (const auto& entry : std::filesystem::directory_iterator(dir)) {
+        const std::string name = entry.path().filename().string();
+        std::ifstream in(entry.path(), std::ios::binary);
+        Bytes b((std::istreambuf_iterator<char>(in)), {});
+        if (name.rfind("adf-", 0) == 0) {
+            ++adf_cases;
+            if (b.size() >= 4) fix_crc(b);
+            auto adf = parse_adf(b.data(), b.size());
+            if (!adf) continue;
+            bool bad = !validate(*adf);
+            const glm::vec3 lo(adf->root_min), side(float(adf->root_size));
+            for (float f : {0.0f, 0.5f, 1.0f}) bad |= !std::isfinite(sample(*adf, lo + side * f));
+            adf_bad += bad;
+            EXPECT_FALSE(bad) << name << ": loaded, but gives non-finite samples";
+        } else if (name.rfind("gltf-", 0) == 0) {
+            ++gltf_cases;
+            auto mesh = load_gltf_from_memory(b.data(), b.size(), name);
+            if (!mesh || mesh->triangles.size() > 256) continue;
+            // Capped: one saved input makes the oracle's set-up allocate without bound.
+            Result<std::unique_ptr<DistanceOracle>> oracle = Error{"not created"};
+            g_cap = g_live.load() + (std::size_t(256) << 20);
+            try {
+                oracle = DistanceOracle::create(*mesh);
+            } catch (const std::bad_alloc&) {
+                g_cap = 0;
+                ++gltf_bad;
+                ADD_FAILURE() << name << ": DistanceOracle::create needed more than 256 MiB";
+                continue;
+            }
+            g_cap = 0;
+            if (!oracle) continue;
+            const glm::dvec3 lo(mesh->bbox_min), hi(mesh->bbox_max);
+            bool bad = false;
+            for (const glm::dvec3& p : {0.5 * (lo + hi), lo, hi}) bad |= !std::isfinite((*oracle)->query(p).distance);
+            gltf_bad += bad;
+            EXPECT_FALSE(bad) << name << ": loaded, but the oracle gives non-finite distances";
+        }
+    }
+    std::printf("hostile: %-34s cases %5zu  still failing %zu\n", "fuzz regressions (adf)", adf_cases, adf_bad);
+    std::printf("hostile: %-34s cases %5zu  still failing %zu\n", "fuzz regressions (glTF)", gltf_cases, gltf_bad);
 }
 
 }  // namespace

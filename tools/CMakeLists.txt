@@ -13,7 +13,7 @@ install(TARGETS vkadf_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 # ---- end of install block ----------------------------------------------------------------
 
 # The reproduction runner: regenerates results/ (report, tables and figures of the chapter).
-add_executable(vkadf_reproduce reproduce/main.cpp)
+add_executable(vkadf_reproduce reproduce/main.cpp reproduce/report.cpp reproduce/cost.cpp reproduce/meshes.cpp reproduce/figures.cpp reproduce/frame_time.cpp)
 set_target_properties(vkadf_reproduce PROPERTIES OUTPUT_NAME vkadf-reproduce RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 target_link_libraries(vkadf_reproduce PRIVATE vkadf nlohmann_json::nlohmann_json)
 target_include_directories(vkadf_reproduce PRIVATE ${CMAKE_SOURCE_DIR}/engine/src ${CMAKE_SOURCE_DIR})

@@ -35,6 +35,7 @@ struct MeshTopology {
     std::size_t boundary_edges = 0;        // edges used by one triangle
     std::size_t nonmanifold_edges = 0;     // edges used by more than two triangles
     std::size_t degenerate_triangles = 0;  // zero area (or repeated vertex)
+    std::size_t components = 0;            // connected pieces (through shared positions)
     bool closed() const { return boundary_edges == 0 && nonmanifold_edges == 0; }
 };
 MeshTopology analyze_topology(const Mesh& mesh);

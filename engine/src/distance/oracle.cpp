@@ -133,9 +133,12 @@ Result<std::unique_ptr<DistanceOracle>> create_distance_oracle(const Mesh& mesh,
     if (!scene) return scene.error();
     const MeshTopology topology = analyze_topology(mesh);
     if (sign == SignMethod::automatic) {
-        // Pseudonormals need every edge to have two faces with a defined normal.
-        sign = topology.closed() && topology.degenerate_triangles == 0 ? SignMethod::pseudonormal
-                                                                         : SignMethod::winding_number;
+        // Pseudonormals need every edge to have two faces with a defined normal, and one piece:
+        // closed pieces that overlap or nest give wrong signs inside each other, where the
+        // winding number still counts right.
+        sign = topology.closed() && topology.degenerate_triangles == 0 && topology.components == 1
+                   ? SignMethod::pseudonormal
+                   : SignMethod::winding_number;
     } else if (sign == SignMethod::pseudonormal && !topology.closed()) {
         return Error{"distance oracle: pseudonormal signs need a closed mesh, but '" + mesh.source + "' has " +
                      std::to_string(topology.boundary_edges) + " boundary and " +

@@ -52,7 +52,9 @@ WindingNumber::WindingNumber(const Mesh& mesh, double beta) : beta2_(beta * beta
     for (;;) {
         split.clear();
         std::vector<Triangle> work(input.rbegin(), input.rend());
-        while (!work.empty() && split.size() <= 3 * input.size()) {
+        // Bounded by the pieces made so far (split and still to do), so a triangle too thin to
+        // bisect in floating point (the midpoint equals an end) cannot grow the stack forever.
+        while (!work.empty() && split.size() + work.size() <= 3 * input.size() + 64) {
             const Triangle t = work.back();
             work.pop_back();
             const double ab = glm::length(t.b - t.a), bc = glm::length(t.c - t.b), ca = glm::length(t.a - t.c);

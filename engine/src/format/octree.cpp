@@ -53,6 +53,14 @@ Status validate(const Adf& adf) {
     if (!std::isfinite(adf.root_size) || !(adf.root_size > 0.0) || !std::isfinite(adf.root_min.x) ||
         !std::isfinite(adf.root_min.y) || !std::isfinite(adf.root_min.z))
         return fail("root cube is not finite");
+    // The tracer and the reference reconstruction work in float: the root cube must be a normal
+    // float, far from overflow, or descents divide by zero or convert NaN to integers.
+    const float root_f = float(adf.root_size);
+    if (!std::isnormal(root_f) || root_f < 1e-20f || root_f > 1e20f)
+        return fail("root cube side " + std::to_string(adf.root_size) + " is outside 1e-20..1e20");
+    for (int a = 0; a < 3; ++a)
+        if (std::fabs(adf.root_min[a]) > 1e20 || std::fabs(adf.root_min[a] + adf.root_size) > 1e20)
+            return fail("root cube lies beyond 1e20 from the origin");
     if (!std::isfinite(adf.max_error) || !(adf.max_error > 0.0)) return fail("max error is not positive");
     for (int a = 0; a < 3; ++a)
         if (!std::isfinite(adf.bbox_min[a]) || !std::isfinite(adf.bbox_max[a]))

@@ -19,6 +19,9 @@
 #include "vkadf/mesh.h"
 
 namespace vkadf {
+
+// Largest coordinate accepted (world units after node transforms).
+constexpr double kMaxCoordinate = 1e15;
 namespace {
 
 Error fail(const std::string& name, const std::string& what) {
@@ -241,6 +244,11 @@ private:
             if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z))
                 return fail(name_, what + " POSITION " + std::to_string(i) +
                                        " is not finite (NaN or infinity) after the node transform");
+            // Distances, their squares and the builder's grids stay in range far below float's
+            // limit; a model this large is in the wrong unit, not a real object.
+            if (std::fabs(p.x) > kMaxCoordinate || std::fabs(p.y) > kMaxCoordinate || std::fabs(p.z) > kMaxCoordinate)
+                return fail(name_, what + " POSITION " + std::to_string(i) + " lies beyond " +
+                                       std::to_string(kMaxCoordinate) + " from the origin: rescale the model");
             mesh_.positions.push_back(p);
         }
 

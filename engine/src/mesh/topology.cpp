@@ -57,6 +57,22 @@ MeshTopology analyze_topology(const Mesh& mesh) {
             edges.push_back((std::uint64_t(a) << 32) | b);
         }
     }
+    // Connected components through shared (merged) positions: union-find over vertices.
+    std::vector<std::uint32_t> parent(topology.unique_positions);
+    for (std::uint32_t i = 0; i < parent.size(); ++i) parent[i] = i;
+    auto root = [&](std::uint32_t v) {
+        while (parent[v] != v) v = parent[v] = parent[parent[v]];
+        return v;
+    };
+    for (const glm::uvec3& t : mesh.triangles) {
+        const std::uint32_t a = root(merged[t.x]);
+        parent[root(merged[t.y])] = a;
+        parent[root(merged[t.z])] = a;
+    }
+    std::vector<std::uint8_t> used(parent.size(), 0);
+    for (const glm::uvec3& t : mesh.triangles) used[merged[t.x]] = 1;
+    for (std::uint32_t v = 0; v < parent.size(); ++v) topology.components += used[v] && root(v) == v;
+
     std::sort(edges.begin(), edges.end());
     for (std::size_t i = 0; i < edges.size();) {
         std::size_t j = i;
