@@ -10,6 +10,6 @@ void main() {
     const ivec2 p = ivec2(gl_FragCoord.xy);
     const float depth = imageLoad(traced_depth, p).r;
     if (depth >= 1.0) discard;  // the ray missed: the raster (or the clear colour) stays
-    gl_FragDepth = 1.0 - 1e-7;
+    gl_FragDepth = depth;
     colour = imageLoad(traced_colour, p);
 }

@@ -33,8 +33,8 @@
 #include "vkadf/mesh.h"
 #include "vkadf/tracer.h"
 
-// The host's SPIR-V, compiled at build time (samples/embed/CMakeLists.txt).
-#include <cstdint>
+// The host's SPIR-V, compiled at build time (samples/embed/CMakeLists.txt); the headers
+// need <cstdint>, included above.
 #include "composite_frag.h"
 #include "composite_vert.h"
 #include "raster_frag.h"
@@ -118,12 +118,14 @@ vkadf::Result<Options> parse(int argc, char** argv) {
     }
     if (o.out.empty()) return Error{std::string("no output: give -o OUT.png\n") + kUsage};
     if (o.inputs.empty()) o.inputs.push_back(VKADF_SOURCE_DIR "/samples/bunny.glb");
+    for (const std::string& input : o.inputs)  // before any Vulkan set-up
+        if (!std::filesystem::exists(input)) return Error{"input '" + input + "' does not exist"};
     return o;
 }
 
 // An .adf file is loaded; anything else is read as glTF and built here.
 vkadf::Result<vkadf::Adf> load_or_build(const std::string& path, int level) {
-    if (!std::filesystem::exists(path)) return Error{"input '" + path + "' does not exist"};
+    if (!std::filesystem::exists(path)) return Error{"the file does not exist"};
     if (std::filesystem::path(path).extension() == ".adf") return vkadf::load_adf(path);
     auto mesh = vkadf::load_gltf(path);
     if (!mesh) return mesh.error();
@@ -454,8 +456,8 @@ const glm::vec3 kPlaneAlbedo(0.25f, 0.40f, 0.65f);  // blue-grey
 const glm::vec3 kBoxAlbedo(1.00f, 0.42f, 0.08f);    // orange
 const glm::vec3 kClearColour(0.247f);  // sRGB-encoded: the tracer's background, linear 0.05
 
-// The box stands through the first ADF's body: its front pokes out towards the camera
-// (hiding the ADF) and its back part is inside and behind the ADF (hidden by it).
+// A long box pierces the first ADF's body sideways: its left end, turned towards the camera,
+// is in front of the ADF (hides it), its middle runs inside and behind it (hidden by it).
 glm::mat4 box_model() {
     glm::mat4 m = glm::translate(glm::mat4(1.0f), glm::vec3(0.5f, 2.5f, 1.0f));
     m = glm::rotate(m, 0.6f, glm::vec3(0.0f, 1.0f, 0.0f));

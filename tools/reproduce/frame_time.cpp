@@ -95,7 +95,7 @@ Result<BunnyScores> section_frame_time(Setup& setup, const MeshRuns& runs) {
     std::vector<Rgba> images;
     std::vector<std::vector<std::string>> rows;
     Json j = Json::array();
-    double trilinear_ms = 0.0, pseudo_ms = 0.0;
+    double trilinear_ms = 0.0, pseudo_ms = 0.0, trilinear_min = 0.0, pseudo_min = 0.0;
     TraceOptions full;
     full.stats = true;
     for (Timed& t : timed) {
@@ -113,9 +113,10 @@ Result<BunnyScores> section_frame_time(Setup& setup, const MeshRuns& runs) {
         for (std::uint32_t s : frame->stats) steps += s & 0xFFFF, cells += s >> 16;
         const double pixels = double(size) * size;
         const double med = median(t.ms);
-        if (t.mode == "trilinear") trilinear_ms = med;
+        if (t.mode == "trilinear") trilinear_ms = med, trilinear_min = percentile(t.ms, 0.0);
         if (t.mode == "pseudo-tricubic") {
             pseudo_ms = med;
+            pseudo_min = percentile(t.ms, 0.0);
             scores.pseudo = cmp.value();
             scores.pseudo_bytes = gpu_bytes(*t.adf);
             scores.pseudo_ms = med;
@@ -156,8 +157,9 @@ Result<BunnyScores> section_frame_time(Setup& setup, const MeshRuns& runs) {
         const double ratio = pseudo_ms / trilinear_ms;
         report.goal("pseudo-tricubic frame time within the chapter's ~30% of trilinear", ratio <= 1.3,
                     fmt("%.1f ms vs %.1f ms, %.2f×", pseudo_ms, trilinear_ms, ratio));
+        // Medians decide; the ratio of the fastest frames shows how much of it is noise.
         report.goal("pseudo-tricubic no slower than trilinear (closing the chapter's gap)", ratio <= 1.0,
-                    fmt("%.2f×", ratio));
+                    fmt("median %.2f×, fastest frames %.2f×", ratio, pseudo_min / trilinear_min));
     }
     report.json["frame_time"] = {{"device", setup.context.device_name()}, {"width", size}, {"height", size},
                                  {"warmup", warmup}, {"frames", frames}, {"modes", j}};

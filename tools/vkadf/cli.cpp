@@ -67,11 +67,13 @@ const char* kBuildOptionsHelp =
     "                    root cube's side (default 1e-3)\n"
     "  --surface         refine only cells that can hold the surface (default)\n"
     "  --full            refine every cell until it meets the error bound\n"
+    "  --strict          keep the error bound between test points too (117 test points per\n"
+    "                    cell against 0.75 x max error; the default is the chapter's 27 points)\n"
     "  --max-memory MIB  stop with an error if the build would need more (default: half of RAM)\n";
 
 void add_build_options(OptionSpec& spec) {
     for (const char* o : {"--mode", "--max-level", "--max-error", "--max-memory"}) spec.with_value.insert(o);
-    for (const char* o : {"--surface", "--full"}) spec.flags.insert(o);
+    for (const char* o : {"--surface", "--full", "--strict"}) spec.flags.insert(o);
 }
 
 Result<BuildParams> build_params_from(const Args& args) {
@@ -94,6 +96,7 @@ Result<BuildParams> build_params_from(const Args& args) {
     if (args.flags.count("--surface") && args.flags.count("--full"))
         return Error{"--surface and --full exclude each other"};
     params.surface = !args.flags.count("--full");
+    params.strict = args.flags.count("--strict") > 0;
     if (args.values.count("--max-memory")) {
         auto mib = parse_int(args.get("--max-memory"), "--max-memory (MiB)", 1, 1 << 30);
         if (!mib) return mib.error();

@@ -95,6 +95,10 @@ struct BuildParams {
     int max_level = 8;        // kMinLevel..kMaxLevel
     double max_error = 1e-3;  // relative to the root side; > 0
     bool surface = true;      // false: a full ADF, every cell error-bounded
+    // true: 117 test points per cell (the 5x5x5 grid) against 0.75 x max_error, so that the
+    // error between test points stays within max_error too. false: the chapter's scheme,
+    // Frisken's 19 points plus 8 interior ones against max_error (the cell counts to compare).
+    bool strict = false;
     // The builder estimates its memory before each level and stops with an error past this.
     std::size_t max_memory_bytes = 0;  // 0: half of physical memory
     std::function<void(const BuildProgress&)> progress;  // called after each level

@@ -34,7 +34,8 @@ namespace {
 namespace L = layout;
 
 using Key = std::uint64_t;
-constexpr int kKeyBits = 21;  // per axis: enough for a grid of 2^(12 + 2) + 1 points
+constexpr int kKeyBits = 21;
+constexpr double kStrictMargin = 0.75;  // per axis: enough for a grid of 2^(12 + 2) + 1 points
 
 Key make_key(const glm::ivec3& p) {
     return Key(p.x) | (Key(p.y) << kKeyBits) | (Key(p.z) << (2 * kKeyBits));
@@ -48,8 +49,17 @@ struct Exact {
 // The error-test points of a cell in quarters of its side: Frisken's 19 (centre, 6 face
 // centres, 12 edge midpoints: every point of {0, 2, 4}^3 that is not a corner) plus the 8
 // points at (1/4, 3/4)^3. All lie on the grid two levels below the cell.
-std::vector<glm::ivec3> make_test_points() {
+std::vector<glm::ivec3> make_test_points(bool strict) {
     std::vector<glm::ivec3> points;
+    if (strict) {
+        // Every point of the 5x5x5 grid but the corners: 117 points, at a quarter of the
+        // cell's side from each other.
+        for (int z = 0; z <= 4; ++z)
+            for (int y = 0; y <= 4; ++y)
+                for (int x = 0; x <= 4; ++x)
+                    if (!((x == 0 || x == 4) && (y == 0 || y == 4) && (z == 0 || z == 4))) points.emplace_back(x, y, z);
+        return points;
+    }
     for (int z = 0; z <= 4; z += 2)
         for (int y = 0; y <= 4; y += 2)
             for (int x = 0; x <= 4; x += 2)
@@ -73,7 +83,7 @@ std::size_t physical_memory() {
 class Builder {
 public:
     Builder(const DistanceOracle& oracle, const BuildParams& params)
-        : oracle_(oracle), params_(params), test_points_(make_test_points()) {
+        : oracle_(oracle), params_(params), test_points_(make_test_points(params.strict)) {
         const Mesh& mesh = oracle.mesh();
         adf_.mode = params.mode;
         adf_.max_level = std::uint32_t(params.max_level);
@@ -114,6 +124,9 @@ public:
             const float h = float(side * grid_scale_);  // root units
             const float half_diagonal = 0.5f * std::sqrt(3.0f) * h;
             const float max_error = float(params_.max_error);
+            // Strict builds test against a tighter bound: between test points the error grows
+            // (DESIGN.md), and this margin keeps the promise there (measured: README).
+            const float test_error = params_.strict ? float(params_.max_error * kStrictMargin) : max_error;
             std::vector<std::uint8_t> near_surface(cells.size()), test(cells.size());
             for (std::size_t i = 0; i < cells.size(); ++i) {
                 const float d = cache_.at(keys[9 * i + 8]).distance;
@@ -135,7 +148,7 @@ public:
                     for (const glm::ivec3& t : test_points_) {
                         const float exact = cache_.at(make_key(cells[i] + t * (side / 4))).distance;
                         const float value = reconstruct(adf_.mode, samples, glm::vec3(t) * 0.25f, h).value;
-                        if (!(std::fabs(value - exact) <= max_error)) {
+                        if (!(std::fabs(value - exact) <= test_error)) {
                             split[i] = 1;
                             break;
                         }
@@ -283,7 +296,7 @@ private:
     Status check_memory(std::size_t cells, int level) const {
         // Per cell at most 8 corners and 27 test points enter the cache (about 64 bytes per
         // entry with the hash table), plus node, leaf and corner storage.
-        const std::size_t per_cell = 35 * 64 + 4 + 32 + 8 * values_per_corner(adf_.mode) * 4;
+        const std::size_t per_cell = (test_points_.size() + 8) * 64 + 4 + 32 + 8 * values_per_corner(adf_.mode) * 4;
         const std::size_t estimate = cache_.size() * 64 + corners_.size() * 48 +
                                      adf_.corner_values.size() * 4 + adf_.leaf_corners.size() * 4 +
                                      cells * per_cell;
