@@ -33,26 +33,23 @@ Leaf find_leaf(vec3 local) {
     const uint full = 1u << MAX_LEVEL;
     uvec3 q = min(uvec3(local * float(full)), uvec3(full - 1u));
     uint index = 0u;
-    Leaf r;
-    for (uint level = 0u; level <= MAX_LEVEL; ++level) {
-        uint word = nodes[index];
-        uint type = word >> NODE_TYPE_SHIFT;
-        if (type != NODE_INTERNAL || level == MAX_LEVEL) {
-            float scale = float(1u << level);
-            uvec3 origin = q >> (MAX_LEVEL - level);
-            r.node = index;
-            r.type = type;
-            r.leaf = word & NODE_PAYLOAD_MASK;
-            r.level = level;
-            r.size = 1.0 / scale;
-            r.scale = scale;
-            r.origin = vec3(origin);
-            return r;
-        }
+    uint word = nodes[0];
+    uint level = 0u;
+    for (; level < MAX_LEVEL && (word >> NODE_TYPE_SHIFT) == NODE_INTERNAL; ++level) {
         uint shift = MAX_LEVEL - 1u - level;
         uint child = ((q.x >> shift) & 1u) | (((q.y >> shift) & 1u) << 1) | (((q.z >> shift) & 1u) << 2);
         index = (word & NODE_PAYLOAD_MASK) + child;
+        word = nodes[index];
     }
+    float scale = float(1u << level);
+    Leaf r;
+    r.node = index;
+    r.type = word >> NODE_TYPE_SHIFT;
+    r.leaf = word & NODE_PAYLOAD_MASK;
+    r.level = level;
+    r.size = 1.0 / scale;
+    r.scale = scale;
+    r.origin = vec3(q >> (MAX_LEVEL - level));
     return r;
 }
 

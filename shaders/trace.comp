@@ -31,6 +31,14 @@ struct Hit {
 // under a mask, so what matters is the code inside the loops, not what the average ray takes.
 // The loops therefore only walk cells and step; the hit is refined and shaded once, after them,
 // with the cell that was loaded last (Newton steps on the local reconstruction).
+// Where the ray leaves the leaf's cube.
+float cell_exit(Leaf leaf, vec3 o, vec3 inv) {
+    vec3 cell_min = leaf.origin * leaf.size;
+    vec3 ca = (cell_min - o) * inv, cb = (cell_min + vec3(leaf.size) - o) * inv;
+    vec3 cf = max(ca, cb);
+    return min(min(cf.x, cf.y), cf.z);
+}
+
 Hit trace(vec3 o, vec3 d) {
     Hit h;
     h.hit = false;
@@ -53,17 +61,22 @@ Hit trace(vec3 o, vec3 d) {
     const uint max_steps = params.size.z & 0xFFFFu;
     const float nudge = 1e-6;  // past a cell face, so the next lookup lands in the next cell
     float t_prev = t;
-    Leaf leaf;
     Cell cell;
 
-    for (uint iteration = 0u; iteration < 4u * max_steps && h.steps < max_steps; ++iteration) {
-        if (t > t_leave) break;
+    // Phase 1: cross the empty leaves in front of the surface with descents alone; a lane
+    // waiting here costs no cell loads or reconstructions.
+    Leaf leaf = find_leaf(o + t * d);
+    h.cells++;
+    for (uint iteration = 0u; iteration < 4u * max_steps && leaf.type != NODE_LEAF_SURFACE; ++iteration) {
+        t = cell_exit(leaf, o, inv) + nudge;
+        if (t > t_leave) return h;
         leaf = find_leaf(o + t * d);
         h.cells++;
-        vec3 cell_min = leaf.origin * leaf.size;
-        vec3 ca = (cell_min - o) * inv, cb = (cell_min + vec3(leaf.size) - o) * inv;
-        vec3 cf = max(ca, cb);
-        float t_exit = min(min(cf.x, cf.y), cf.z);
+    }
+
+    // Phase 2: sphere-trace surface leaves with their corners loaded once; cross the rest.
+    for (uint iteration = 0u; iteration < 4u * max_steps && h.steps < max_steps; ++iteration) {
+        float t_exit = cell_exit(leaf, o, inv);
         if (leaf.type == NODE_LEAF_SURFACE) {
             cell = load_cell(leaf.leaf);
             while (h.steps < max_steps) {
@@ -80,6 +93,9 @@ Hit trace(vec3 o, vec3 d) {
         }
         if (h.hit) break;
         t = max(t, t_exit) + nudge;
+        if (t > t_leave) break;
+        leaf = find_leaf(o + t * d);
+        h.cells++;
     }
     if (!h.hit) return h;
 

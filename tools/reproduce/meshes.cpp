@@ -37,6 +37,9 @@ struct ErrorStats {
     double max = 0.0, rms = 0.0, p99 = 0.0;  // |adf - exact| / root side
 };
 
+// The builder's strict mode, measured beside the chapter's scheme in section 6.
+constexpr const char* kStrict = "pseudo-tricubic (strict)";
+
 struct BuildRun {
     std::size_t cells = 0, leaves = 0, corners = 0, bytes = 0;
     double seconds = 0.0;
@@ -134,6 +137,34 @@ Result<std::shared_ptr<MeshRuns>> run_meshes(Setup& setup) {
         std::vector<DistanceSample> exact(points.size());
         oracle.value()->query_many(points, exact);
         run.samples = points.size();
+        // |adf - exact| relative to the root side, at points inside the root cube (sample()
+        // clamps points outside it to the cube, which is no measure of the field); "near" =
+        // within 2 finest cells of the surface.
+        auto measure = [&](const Adf& adf, BuildRun& b) {
+            std::vector<double> e(points.size(), -1.0);
+            parallel_for(points.size(), 1024, [&](std::size_t begin, std::size_t end) {
+                for (std::size_t i = begin; i < end; ++i) {
+                    const glm::dvec3 r = (points[i] - adf.root_min) / adf.root_size;
+                    if (glm::any(glm::lessThan(r, glm::dvec3(0.0))) || glm::any(glm::greaterThan(r, glm::dvec3(1.0))))
+                        continue;
+                    e[i] = std::fabs(double(sample(adf, glm::vec3(points[i]))) - exact[i].distance) / adf.root_size;
+                }
+            });
+            std::vector<double> all, near;
+            const double band = 2.0 / double(1 << level);
+            run.outside_root = 0;
+            for (std::size_t i = 0; i < e.size(); ++i) {
+                if (e[i] < 0.0) {
+                    ++run.outside_root;
+                    continue;
+                }
+                all.push_back(e[i]);
+                if (std::fabs(exact[i].distance) / adf.root_size <= band) near.push_back(e[i]);
+            }
+            b.all = error_stats(all);
+            b.near = error_stats(near);
+            b.measured = true;
+        };
         for (double error : runs->errors) {
             std::vector<Mode> modes = runs->modes;
             // --quick sizes trilinear with normals from the trilinear octree instead of building it.
@@ -160,32 +191,7 @@ Result<std::shared_ptr<MeshRuns>> run_meshes(Setup& setup) {
                     b.rgba16f_bytes = gpu_bytes(fat);
                 }
                 if (error == 1e-3) {
-                    // |adf - exact| relative to the root side, at points inside the root cube
-                    // (sample() clamps points outside it to the cube, which is no measure of
-                    // the field); "near" = within 2 finest cells of the surface.
-                    std::vector<double> e(points.size(), -1.0);
-                    parallel_for(points.size(), 1024, [&](std::size_t begin, std::size_t end) {
-                        for (std::size_t i = begin; i < end; ++i) {
-                            const glm::dvec3 r = (points[i] - adf.root_min) / adf.root_size;
-                            if (glm::any(glm::lessThan(r, glm::dvec3(0.0))) || glm::any(glm::greaterThan(r, glm::dvec3(1.0))))
-                                continue;
-                            e[i] = std::fabs(double(sample(adf, glm::vec3(points[i]))) - exact[i].distance) / adf.root_size;
-                        }
-                    });
-                    std::vector<double> all, near;
-                    const double band = 2.0 / double(1 << level);
-                    run.outside_root = 0;
-                    for (std::size_t i = 0; i < e.size(); ++i) {
-                        if (e[i] < 0.0) {
-                            ++run.outside_root;
-                            continue;
-                        }
-                        all.push_back(e[i]);
-                        if (std::fabs(exact[i].distance) / adf.root_size <= band) near.push_back(e[i]);
-                    }
-                    b.all = error_stats(all);
-                    b.near = error_stats(near);
-                    b.measured = true;
+                    measure(adf, b);
                     if (name == "bunny") runs->bunny[to_string(mode)] = adf;
                 }
                 progress(fmt("  %s %-17s error %g: %s cells, %s MiB, %.2f s%s", name.c_str(), to_string(mode), error,
@@ -193,6 +199,20 @@ Result<std::shared_ptr<MeshRuns>> run_meshes(Setup& setup) {
                              b.measured ? fmt(", near-surface max error %.2fx the bound", b.near.max / error).c_str() : ""));
                 run.builds[error][to_string(mode)] = b;
             }
+        }
+        if (!setup.quick) {  // strict builds take ~3x longer: the full run only
+            auto built = build(*oracle.value(), Mode::pseudo_tricubic, level, 1e-3, true, true);
+            if (!built) return built.error();
+            BuildRun b;
+            b.cells = built->adf.nodes.size();
+            b.leaves = built->adf.leaf_count();
+            b.corners = built->adf.corner_count();
+            b.bytes = gpu_bytes(built->adf);
+            b.seconds = built->stats.seconds;
+            measure(built->adf, b);
+            progress(fmt("  %s %s error 0.001: %s cells, %.2f s, near-surface max error %.2fx the bound", name.c_str(),
+                         kStrict, thousands(b.cells).c_str(), b.seconds, b.near.max / 1e-3));
+            run.builds[1e-3][kStrict] = b;
         }
         runs->meshes.push_back(std::move(run));
     }
@@ -308,14 +328,36 @@ void section_accuracy(Setup& setup, const MeshRuns& runs) {
     bool kept = true;
     double worst = 0.0, worst_closed = 0.0, worst_p99 = 0.0;
     std::string worst_where, worst_closed_where;
+    // The strict builds, judged apart: worst near-surface factor (closed meshes, all meshes)
+    // and what they cost in cells against the chapter's scheme.
+    bool strict_kept = true, strict_measured = false;
+    double strict_worst = 0.0, strict_worst_closed = 0.0;
+    std::string strict_cells;
     for (const MeshRun& m : runs.meshes) {
         for (const auto& [mode, b] : m.builds.at(1e-3)) {
             if (!b.measured) continue;
             const double factor = b.near.max / 1e-3;
-            kept = kept && factor <= 1.0;
-            if (factor > worst) worst = factor, worst_where = m.name + " " + mode;
-            worst_p99 = std::max(worst_p99, b.near.p99 / 1e-3);
-            if (!open_mesh(m.name) && factor > worst_closed) worst_closed = factor, worst_closed_where = m.name + " " + mode;
+            if (mode == kStrict) {
+                strict_measured = true;
+                strict_worst = std::max(strict_worst, factor);
+                if (!open_mesh(m.name)) {
+                    strict_worst_closed = std::max(strict_worst_closed, factor);
+                    strict_kept = strict_kept && factor <= 1.0;
+                }
+                strict_cells += fmt("%s%s %.2f×", strict_cells.empty() ? "" : ", ", m.name.c_str(),
+                                    double(b.cells) / double(m.builds.at(1e-3).at(to_string(Mode::pseudo_tricubic)).cells));
+            }
+        }
+        for (const auto& [mode, b] : m.builds.at(1e-3)) {
+            if (!b.measured) continue;
+            const double factor = b.near.max / 1e-3;
+            if (mode != kStrict) kept = kept && factor <= 1.0;
+            if (mode != kStrict) {
+                if (factor > worst) worst = factor, worst_where = m.name + " " + mode;
+                worst_p99 = std::max(worst_p99, b.near.p99 / 1e-3);
+                if (!open_mesh(m.name) && factor > worst_closed)
+                    worst_closed = factor, worst_closed_where = m.name + " " + mode;
+            }
             rows.push_back({m.name, mode, fmt("%.2e", b.all.max), fmt("%.2e", b.all.rms), fmt("%.2e", b.all.p99),
                             thousands(b.near.count), fmt("%.2e", b.near.max), fmt("%.2e", b.near.rms),
                             fmt("%.2e", b.near.p99), fmt("%.2f× / %.2f×", b.near.max / 1e-3, b.near.p99 / 1e-3)});
@@ -332,8 +374,9 @@ void section_accuracy(Setup& setup, const MeshRuns& runs) {
                     "(2/256 of the root side) of the surface, where a surface ADF makes its promise. Far from the "
                     "surface a surface ADF promises nothing, so *all* is large by design. teapot and suzanne are "
                     "open meshes: their sign is the winding number's, which flips across the open surface's gaps, "
-                    "so a cell there can hold a sign jump no smooth reconstruction follows.",
-                    thousands(samples).c_str()));
+                    "so a cell there can hold a sign jump no smooth reconstruction follows. *%s* is the builder's "
+                    "strict mode (117 test points per cell against 0.75 × max error).",
+                    thousands(samples).c_str(), kStrict));
     report.table({"mesh", "scheme", "all max", "all RMS", "all p99", "near n", "near max", "near RMS", "near p99",
                   "near max / p99 vs 1e-3"},
                  rows, 2);
@@ -341,6 +384,11 @@ void section_accuracy(Setup& setup, const MeshRuns& runs) {
                 fmt("worst near-surface max %.2f× the bound (%s), %.2f× on the closed meshes (%s); near p99 at "
                     "most %.2f× the bound: the 27 test points per cell do not bound the error between them",
                     worst, worst_where.c_str(), worst_closed, worst_closed_where.c_str(), worst_p99));
+    report.goal("the strict builder keeps the promised max error (1e-3) near the surface on the closed meshes",
+                strict_measured ? std::optional<bool>(strict_kept) : std::nullopt,
+                !strict_measured ? std::string("--quick builds no strict ADFs") : fmt("worst near-surface max %.2f× the bound on the closed meshes, %.2f× on all; cells against the "
+                    "default pseudo-tricubic build: %s",
+                    strict_worst_closed, strict_worst, strict_cells.c_str()));
     report.json["accuracy"] = j;
 }
 

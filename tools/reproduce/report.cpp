@@ -107,12 +107,14 @@ std::optional<Mode> trilinear_normals_mode() {
     return mode.value();
 }
 
-Result<Built> build(const DistanceOracle& oracle, Mode mode, int max_level, double max_error, bool surface) {
+Result<Built> build(const DistanceOracle& oracle, Mode mode, int max_level, double max_error, bool surface,
+                    bool strict) {
     BuildParams params;
     params.mode = mode;
     params.max_level = max_level;
     params.max_error = max_error;
     params.surface = surface;
+    params.strict = strict;
     Built built;
     auto adf = build_adf(oracle, params, &built.stats);
     if (!adf) return Error{"building " + oracle.mesh().source + " (" + to_string(mode) + ", level " +

@@ -24,7 +24,8 @@ double percentile(std::vector<double> v, double q) {
 
 int cmd_bench(int argc, char** argv) {
     OptionSpec spec;
-    spec.with_value = {"--size", "--frames", "--warmup", "--modes", "--camera", "--orbit-sweep", "--json", "--fov"};
+    spec.with_value = {"--size", "--frames", "--warmup", "--modes", "--camera", "--orbit-sweep", "--json", "--fov",
+                       "--max-steps"};
     spec.flags = {"--validation"};
     add_build_options(spec);
     spec.with_value.erase("--mode");
@@ -45,6 +46,7 @@ int cmd_bench(int argc, char** argv) {
                     "  --camera orbit:AZ,EL,DIST   (default orbit:30,20,1.6)\n"
                     "  --orbit-sweep N     N views evenly around the model instead of one camera\n"
                     "  --fov DEG           (default 40)\n"
+                    "  --max-steps N       sphere-tracing steps per ray (default 256)\n"
                     "  --json OUT.json     also write the results as JSON\n"
                     "build options, when IN is a mesh (--mode is replaced by --modes):\n%s",
                     kBuildOptionsHelp);
@@ -68,6 +70,8 @@ int cmd_bench(int argc, char** argv) {
         if (!n) return fail(n.message());
         sweep = n.value();
     }
+    auto max_steps = parse_int(args.get("--max-steps", "256"), "--max-steps", 1, 65535);
+    if (!max_steps) return fail(max_steps.message());
     double fov = 40.0;
     if (args.values.count("--fov")) {
         auto f = parse_double(args.get("--fov"), "--fov");
@@ -110,8 +114,8 @@ int cmd_bench(int argc, char** argv) {
     Json results = Json::array();
     const double pixels = double(size.x) * size.y;
     double first_median = 0.0;
-    std::printf("%-16s %9s %9s %9s %9s %9s %10s %9s %9s %9s %7s\n", "mode", "cells", "MiB", "median", "p95",
-                "wall", "Mrays/s", "steps", "max", "cells/ray", "ratio");
+    std::printf("%-16s %9s %9s %9s %9s %9s %9s %10s %9s %9s %9s %7s\n", "mode", "cells", "MiB", "median", "p95",
+                "min", "wall", "Mrays/s", "steps", "max", "cells/ray", "ratio");
     for (auto& [label, loaded] : inputs) {
         const Adf& adf = loaded.adf;
         auto gpu = upload_adf(ctx, adf);
@@ -127,6 +131,7 @@ int cmd_bench(int argc, char** argv) {
             const Camera camera = orbit_camera(o, adf.bbox_min, adf.bbox_max, float(fov));
             TraceOptions options;
             options.stats = true;
+            options.max_steps = std::uint32_t(max_steps.value());
             // Statistics from one read-back frame; timings from frames that only render.
             auto frame = renderer.value()->render(gpu_adf, camera, options, nullptr, true);
             if (!frame) {
@@ -171,6 +176,7 @@ int cmd_bench(int argc, char** argv) {
         j["views"] = views;
         j["median_ms"] = median;
         j["p95_ms"] = p95;
+        j["min_ms"] = percentile(gpu_ms, 0.0);
         j["wall_median_ms"] = percentile(wall_ms, 0.5);
         j["wall_p95_ms"] = percentile(wall_ms, 0.95);
         j["mrays_per_s"] = pixels / (median * 1e3);
@@ -180,8 +186,9 @@ int cmd_bench(int argc, char** argv) {
         j["hit_fraction"] = hits / rays;
         j["ratio_to_first"] = median / first_median;
         if (loaded.built) j["build_seconds"] = loaded.stats.seconds;
-        std::printf("%-16s %9zu %9.3f %9.2f %9.2f %9.2f %10.2f %9.1f %9.0f %9.1f %7.2f\n", label.c_str(),
-                    adf.nodes.size(), double(gpu_bytes(adf)) / (1 << 20), median, p95, percentile(wall_ms, 0.5),
+        std::printf("%-16s %9zu %9.3f %9.2f %9.2f %9.2f %9.2f %10.2f %9.1f %9.0f %9.1f %7.2f\n", label.c_str(),
+                    adf.nodes.size(), double(gpu_bytes(adf)) / (1 << 20), median, p95, percentile(gpu_ms, 0.0),
+                    percentile(wall_ms, 0.5),
                     pixels / (median * 1e3), steps_sum / rays, steps_max, cells_sum / rays, median / first_median);
         results.push_back(j);
     }

@@ -4,6 +4,7 @@
 #include <string>
 
 #include "cli.h"
+#include "util/atomic_file.h"
 
 namespace {
 
@@ -23,6 +24,8 @@ const char* kUsage =
 }  // namespace
 
 int main(int argc, char** argv) {
+    // First: Ctrl-C or SIGTERM during a write must not leave the hidden temporary behind.
+    vkadf::install_interrupt_cleanup();
     using namespace vkadf::cli;
     if (argc < 2 || !std::strcmp(argv[1], "--help") || !std::strcmp(argv[1], "-h") || !std::strcmp(argv[1], "help")) {
         std::fputs(kUsage, argc < 2 ? stderr : stdout);
