@@ -60,7 +60,7 @@ Hit trace(vec3 o, vec3 d) {
     const float step_scale = params.forward.w;
     const uint max_steps = params.size.z & 0xFFFFu;
     const float nudge = 1e-6;  // past a cell face, so the next lookup lands in the next cell
-    float t_prev = t;
+    float t_prev = t, f_prev = 1.0, f_hit = 0.0;
     Cell cell;
 
     // Phase 1: cross the empty leaves in front of the surface with descents alone; a lane
@@ -84,9 +84,11 @@ Hit trace(vec3 o, vec3 d) {
                 h.steps++;
                 if (f < eps) {
                     h.hit = true;
+                    f_hit = f;
                     break;
                 }
                 t_prev = t;
+                f_prev = f;
                 t += f * step_scale;
                 if (t >= t_exit) break;
             }
@@ -99,15 +101,21 @@ Hit trace(vec3 o, vec3 d) {
     }
     if (!h.hit) return h;
 
-    // Newton steps on g(t) = F(o + t d) within [t_prev, t + eps], on the hit cell.
-    float t_lo = t_prev, t_hi = t + eps;
-    vec4 f = vec4(0.0);
+    // Secant steps on g(t) = F(o + t d) from the last two samples, on the hit cell, values
+    // only; then one full reconstruction for the normal.
+    float t_lo = t_prev, t_hi = t + 4.0 * eps;
+    float t0 = t_prev, f0 = f_prev, t1 = t, f1 = f_hit;
     for (int i = 0; i < 2; ++i) {
-        f = reconstruct(cell, cell_uvw(leaf, o + t * d), leaf.size);
-        float slope = dot(f.yzw, d);
-        if (abs(slope) > 1e-3) t = clamp(t - f.x / slope, t_lo, t_hi);
+        float denominator = f1 - f0;
+        if (abs(denominator) < 1e-12) break;
+        float t2 = clamp(t1 - f1 * (t1 - t0) / denominator, t_lo, t_hi);
+        t0 = t1;
+        f0 = f1;
+        t1 = t2;
+        f1 = reconstruct_value(cell, cell_uvw(leaf, o + t1 * d), leaf.size);
     }
-    f = reconstruct(cell, cell_uvw(leaf, o + t * d), leaf.size);
+    t = t1;
+    vec4 f = reconstruct(cell, cell_uvw(leaf, o + t * d), leaf.size);
     h.t = t;
     h.normal = normalize(f.yzw);
     h.level = leaf.level;
