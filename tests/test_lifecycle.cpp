@@ -1,0 +1,243 @@
+// Create/upload/render/destroy, a thousand times: nothing grows. The host allocations Vulkan
+// makes through the context's VkAllocationCallbacks are counted, and so is the process's
+// resident memory, between cycle 100 (everything warmed up: pipelines JIT-compiled, driver
+// pools at their working size) and the last cycle. The frames stay identical, and the
+// validation layer has nothing to say.
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <fstream>
+#include <memory>
+#include <mutex>
+#include <thread>
+#include <unordered_map>
+
+#include <malloc.h>
+#include <unistd.h>
+
+#include <gtest/gtest.h>
+
+#include "support.h"
+#include "vkadf/adf.h"
+#include "vkadf/camera.h"
+#include "vkadf/distance.h"
+#include "vkadf/gpu.h"
+#include "vkadf/mesh.h"
+#include "vkadf/tracer.h"
+
+namespace vkadf {
+namespace {
+
+// Host allocations made through the callbacks: how many are live, and their bytes.
+struct CountingAllocator {
+    std::mutex mutex;
+    std::unordered_map<void*, std::size_t> live;  // pointer -> size
+    std::size_t live_bytes = 0;
+
+    VkAllocationCallbacks callbacks() {
+        VkAllocationCallbacks cb{};
+        cb.pUserData = this;
+        cb.pfnAllocation = [](void* user, std::size_t size, std::size_t alignment,
+                              VkSystemAllocationScope) -> void* {
+            return static_cast<CountingAllocator*>(user)->allocate(size, alignment);
+        };
+        cb.pfnReallocation = [](void* user, void* original, std::size_t size,
+                                std::size_t alignment, VkSystemAllocationScope) -> void* {
+            auto* self = static_cast<CountingAllocator*>(user);
+            if (original == nullptr) return self->allocate(size, alignment);
+            if (size == 0) {
+                self->release(original);
+                return nullptr;
+            }
+            void* fresh = self->allocate(size, alignment);
+            if (fresh == nullptr) return nullptr;  // the original stays valid
+            std::size_t old_size;
+            {
+                std::lock_guard<std::mutex> lock(self->mutex);
+                old_size = self->live.at(original);
+            }
+            std::memcpy(fresh, original, std::min(old_size, size));
+            self->release(original);
+            return fresh;
+        };
+        cb.pfnFree = [](void* user, void* memory) {
+            if (memory) static_cast<CountingAllocator*>(user)->release(memory);
+        };
+        return cb;
+    }
+    void* allocate(std::size_t size, std::size_t alignment) {
+        alignment = std::max<std::size_t>(alignment, sizeof(void*));
+        void* memory = std::aligned_alloc(alignment, (size + alignment - 1) / alignment * alignment);
+        if (!memory) return nullptr;
+        std::lock_guard<std::mutex> lock(mutex);
+        live[memory] = size;
+        live_bytes += size;
+        return memory;
+    }
+    void release(void* memory) {
+        {
+            std::lock_guard<std::mutex> lock(mutex);
+            auto it = live.find(memory);
+            if (it != live.end()) {
+                live_bytes -= it->second;
+                live.erase(it);
+            }
+        }
+        std::free(memory);
+    }
+    std::size_t live_count() {
+        std::lock_guard<std::mutex> lock(mutex);
+        return live.size();
+    }
+    // lavapipe's queue thread frees a submission's bookkeeping just after signalling its
+    // fence: give it up to 100 ms to come down to `expected`.
+    std::size_t settled_live_count(std::size_t expected) {
+        for (int i = 0; i < 100 && live_count() > expected; ++i)
+            std::this_thread::sleep_for(std::chrono::milliseconds(1));
+        return live_count();
+    }
+};
+
+std::size_t resident_bytes() {
+    std::ifstream statm("/proc/self/statm");
+    std::size_t total_pages = 0, resident_pages = 0;
+    statm >> total_pages >> resident_pages;
+    return resident_pages * std::size_t(sysconf(_SC_PAGESIZE));
+}
+
+// The bunny at max level 4: a few hundred leaves, built once for every test of the file.
+const Adf& tiny_adf() {
+    static const Adf adf = [] {
+        auto mesh = load_gltf(test::sample_mesh());
+        EXPECT_TRUE(mesh) << mesh.message();
+        auto oracle = DistanceOracle::create(mesh.value());
+        EXPECT_TRUE(oracle) << oracle.message();
+        BuildParams params;
+        params.max_level = 4;
+        auto built = build_adf(*oracle.value(), params);
+        EXPECT_TRUE(built) << built.message();
+        return std::move(built.value());
+    }();
+    return adf;
+}
+
+struct CycleReport {
+    std::size_t live_at_warm = 0, live_at_end = 0;  // host allocations via the callbacks
+    std::size_t rss_at_warm = 0, rss_at_end = 0;    // bytes
+    double seconds = 0.0;
+};
+
+// `cycles` times: upload the ADF, (re)create the tracer every 100 cycles, create a 16x16
+// offscreen renderer, render, destroy renderer and ADF. Every frame must equal the first.
+// The counts are taken after cycle `warm` and after the last one.
+void run_cycles(Context& context, CountingAllocator& counter, int cycles, int warm,
+                CycleReport& report) {
+    const Adf& adf = tiny_adf();
+    ASSERT_FALSE(adf.nodes.empty());
+    const Camera camera = orbit_camera(*parse_orbit("orbit:30,20,1.6"), adf.bbox_min, adf.bbox_max);
+    const auto start = std::chrono::steady_clock::now();
+    std::unique_ptr<Tracer> tracer;
+    const int tracer_period = std::getenv("VKADF_TRACER_PERIOD") ? std::atoi(std::getenv("VKADF_TRACER_PERIOD")) : 100;
+    Frame first;
+    for (int cycle = 1; cycle <= cycles; ++cycle) {
+        if ((cycle - 1) % tracer_period == 0) {
+            tracer.reset();
+            auto created = Tracer::create(context);
+            ASSERT_TRUE(created) << "cycle " << cycle << ": " << created.message();
+            tracer = std::move(created.value());
+        }
+        auto gpu = upload_adf(context, adf);
+        ASSERT_TRUE(gpu) << "cycle " << cycle << ": " << gpu.message();
+        GpuAdf gpu_adf = gpu.value();
+        {
+            auto renderer = OffscreenRenderer::create(context, *tracer, 16, 16);
+            ASSERT_TRUE(renderer) << "cycle " << cycle << ": " << renderer.message();
+            auto frame = renderer.value()->render(gpu_adf, camera, TraceOptions{});
+            ASSERT_TRUE(frame) << "cycle " << cycle << ": " << frame.message();
+            if (cycle == 1) {
+                first = std::move(frame.value());
+                std::size_t hits = 0;
+                for (float t : first.depth) hits += t < 1e30f;
+                ASSERT_GT(hits, 20u) << "the bunny is not in the picture: the test is vacuous";
+            } else if (frame->colour != first.colour || frame->depth != first.depth) {
+                ADD_FAILURE() << "cycle " << cycle << " rendered a different frame";
+                break;
+            }
+        }
+        destroy_gpu_adf(context, gpu_adf);
+        if (std::getenv("VKADF_LIFECYCLE_TRACE") && cycle % 100 == 0) {
+            malloc_trim(0);
+            const struct mallinfo2 m = mallinfo2();
+            std::printf("cycle %d: rss %.2f MiB, malloc in use %.2f MiB, callbacks live %zu\n", cycle,
+                        resident_bytes() / 1048576.0, (m.uordblks + m.hblkhd) / 1048576.0,
+                        counter.live_count());
+        }
+        if (cycle == warm) {
+            report.live_at_warm = counter.settled_live_count(0);
+            report.rss_at_warm = resident_bytes();
+        }
+    }
+    report.live_at_end = counter.settled_live_count(report.live_at_warm);
+    report.rss_at_end = resident_bytes();
+    report.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    tracer.reset();
+}
+
+std::unique_ptr<Context> counted_context(CountingAllocator& counter,
+                                         const VkAllocationCallbacks& callbacks, bool validation) {
+    ContextCreateInfo info;
+    info.validation = validation;
+    info.allocator = &callbacks;
+    auto created = Context::create(info);
+    if (!created) {
+        ADD_FAILURE() << created.message();
+        return nullptr;
+    }
+    return std::move(created.value());
+}
+
+void print(const char* what, int cycles, int warm, const CycleReport& r) {
+    std::printf("%s: %d cycles in %.1f s (%.1f ms each); host allocations live after cycle %d: "
+                "%zu, after %d: %zu; RSS %.1f MiB -> %.1f MiB (%+.0f KiB)\n",
+                what, cycles, r.seconds, 1e3 * r.seconds / cycles, warm, r.live_at_warm, cycles,
+                r.live_at_end, r.rss_at_warm / 1048576.0, r.rss_at_end / 1048576.0,
+                (double(r.rss_at_end) - double(r.rss_at_warm)) / 1024.0);
+}
+
+// The RSS slack: allocator fragmentation and glibc's per-thread arenas may move a few pages;
+// a leak of even 4 KiB per cycle would be 3.5 MiB over 900 cycles.
+constexpr double kRssSlackBytes = 2.0 * 1048576.0;
+
+TEST(Lifecycle, ThousandCyclesDoNotGrow) {
+    CountingAllocator counter;
+    const VkAllocationCallbacks callbacks = counter.callbacks();
+    const std::size_t live_before = counter.live_count();
+    {
+        auto context = counted_context(counter, callbacks, /*validation=*/false);
+        ASSERT_TRUE(context);
+        CycleReport r;
+        run_cycles(*context, counter, 1000, 100, r);
+        print("without validation", 1000, 100, r);
+        EXPECT_EQ(r.live_at_end, r.live_at_warm) << "host allocations grew between cycles 100 and 1000";
+        EXPECT_LT(double(r.rss_at_end) - double(r.rss_at_warm), kRssSlackBytes)
+            << "resident memory grew between cycles 100 and 1000";
+    }
+    // The context gives everything back when it goes.
+    EXPECT_EQ(counter.settled_live_count(live_before), live_before);
+}
+
+TEST(Lifecycle, ValidatedCyclesAreSilentAndDoNotGrow) {
+    CountingAllocator counter;
+    const VkAllocationCallbacks callbacks = counter.callbacks();
+    auto context = counted_context(counter, callbacks, /*validation=*/true);
+    ASSERT_TRUE(context);
+    CycleReport r;
+    run_cycles(*context, counter, 200, 100, r);
+    print("with validation", 200, 100, r);
+    EXPECT_EQ(r.live_at_end, r.live_at_warm) << "host allocations grew between cycles 100 and 200";
+    test::expect_validation_clean(*context);
+}
+
+}  // namespace
+}  // namespace vkadf
