@@ -1,5 +1,9 @@
 #!/usr/bin/env bash
-# The README's second command (and what CI runs): install, build, run every test.
+# The README's second command (and what CI runs): install, build, run every test; then, unless
+# VKADF_QUICK=1, the robustness stages: the tests under ASan+UBSan (scripts/sanitize.sh) and a
+# short run of both fuzz targets (scripts/fuzz.sh, FUZZ_SECONDS each, default 30). Every stage
+# prints a header and its result; a failing stage does not stop the later ones, but fails the
+# script. The last line is ctest's own summary again, for runners that read it there.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/install-deps.sh
@@ -8,5 +12,28 @@ bash scripts/build.sh
 # probing the others; set VKADF_TEST_ANY_DEVICE=1 to test on the system's default device.
 lvp=/usr/share/vulkan/icd.d/lvp_icd.x86_64.json
 if [ -z "${VKADF_TEST_ANY_DEVICE:-}" ] && [ -f "$lvp" ]; then export VK_DRIVER_FILES="$lvp"; fi
-cd build
-ctest --output-on-failure -j"$(nproc)" --timeout 900
+
+results=() failed=0
+# stage NAME COMMAND...: runs one stage with a header line, records "NAME ok|FAILED (N s)".
+stage() {
+    local name=$1 t0=$SECONDS status=ok
+    shift
+    echo "==== test.sh: stage $name: $* ===="
+    "$@" || { status="FAILED (exit $?)"; failed=$((failed + 1)); }
+    results+=("$name $status in $((SECONDS - t0)) s")
+    echo "==== test.sh: stage $name: $status in $((SECONDS - t0)) s ===="
+}
+
+ctest_log=build/ctest.log
+stage ctest bash -c "cd build && ctest --output-on-failure -j$(nproc) --timeout 900 2>&1 | tee ctest.log; exit \${PIPESTATUS[0]}"
+if [ "${VKADF_QUICK:-0}" != 1 ]; then
+    stage sanitize bash scripts/sanitize.sh
+    stage fuzz bash scripts/fuzz.sh "${FUZZ_SECONDS:-30}"
+else
+    echo "==== test.sh: VKADF_QUICK=1: sanitize and fuzz stages skipped ===="
+fi
+
+echo "==== test.sh: ${#results[@]} stage(s), $failed failed, total $SECONDS s ===="
+for r in "${results[@]}"; do echo "  $r"; done
+grep -E '^[0-9]+% tests passed' "$ctest_log" | tail -1 || echo "ctest printed no summary"
+exit $((failed > 0))

@@ -84,6 +84,9 @@ VKADF_CONST OUTPUT_DEPTH = 1u;
 VKADF_CONST OUTPUT_NORMAL = 2u;
 VKADF_CONST OUTPUT_STATS = 4u;
 VKADF_CONST OUTPUT_HW_DEPTH = 8u;
+// Shading flags, in the same byte as the output flags.
+VKADF_CONST SHADE_SOFT_SHADOWS = 16u;       // shadows of the key light traced through the ADF
+VKADF_CONST SHADE_AMBIENT_OCCLUSION = 32u;  // occlusion from distances along the normal
 
 // Push constants of trace.comp (exactly 128 bytes, the guaranteed minimum). The tracer works
 // in root units of the ADF's own space: the host side folds the camera, the model transform
@@ -98,7 +101,7 @@ struct TraceParams {
     vec4 depth_z;   // clip z of a hit point p (root units) = dot(depth_z, vec4(p, 1))
     vec4 depth_w;   // clip w likewise: hardware depth = clip z / clip w (OUTPUT_HW_DEPTH)
     vec4 rotation;  // unit quaternion (x, y, z, w): ADF space -> world, for normals
-    uvec4 size;     // x: width, y: height, z: max steps | view << 16, w: outputs | max level << 8
+    uvec4 size;     // x: width, y: height, z: max steps | view << 16, w: outputs and shading flags | max level << 8
 };
 
 // Push constants of probe.comp: reconstruct at a list of world points.

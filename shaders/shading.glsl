@@ -7,9 +7,12 @@
 // light at the upper left of the view plus a headlight, on a dark grey background.
 vec3 background_colour() { return vec3(0.05); }
 
-vec3 shade(vec3 n, vec3 f, vec3 r, vec3 u) {
-    vec3 key = normalize(-0.5 * r + 0.7 * u - 0.6 * f);
-    float light = 0.06 + 0.7 * max(dot(n, key), 0.0) + 0.3 * max(dot(n, -f), 0.0);
+vec3 key_light(vec3 f, vec3 r, vec3 u) { return normalize(-0.5 * r + 0.7 * u - 0.6 * f); }
+
+// shadow: 0 (key light blocked) .. 1; occlusion: 0 (enclosed) .. 1 (open); both 1 when off.
+vec3 shade(vec3 n, vec3 f, vec3 r, vec3 u, float shadow, float occlusion) {
+    float light = 0.06 * occlusion + 0.7 * max(dot(n, key_light(f, r, u)), 0.0) * shadow +
+                  0.3 * max(dot(n, -f), 0.0) * mix(1.0, occlusion, 0.6);
     return vec3(0.75 * light);
 }
 

@@ -122,6 +122,49 @@ Hit trace(vec3 o, vec3 d) {
     return h;
 }
 
+// The reconstruction's value at a point (root units), with a full descent; empty leaves use
+// their corner samples too (fine for shading effects, which need no error bound).
+float field_value(vec3 local) {
+    local = clamp(local, vec3(0.0), vec3(1.0));
+    Leaf leaf = find_leaf(local);
+    return reconstruct_value(load_cell(leaf.leaf), cell_uvw(leaf, local), leaf.size);
+}
+
+// Soft shadow towards `l` (Quilez's penumbra estimate): sphere-traces the ADF from p, empty
+// leaves crossed whole; 0 when something blocks the light, up to 1 when nothing comes near.
+float soft_shadow(vec3 p, vec3 l, float start) {
+    vec3 inv = 1.0 / l;
+    vec3 ta = (vec3(0.0) - p) * inv, tb = (vec3(1.0) - p) * inv;
+    vec3 tf = max(ta, tb);
+    float t_leave = min(min(tf.x, tf.y), tf.z);
+    float t = start, result = 1.0;
+    const float k = 16.0;
+    for (int i = 0; i < 64 && t < t_leave; ++i) {
+        vec3 q = p + t * l;
+        Leaf leaf = find_leaf(q);
+        if (leaf.type != NODE_LEAF_SURFACE) {
+            t = cell_exit(leaf, p, inv) + 1e-6;
+            continue;
+        }
+        float f = reconstruct_value(load_cell(leaf.leaf), cell_uvw(leaf, q), leaf.size);
+        result = min(result, k * f / t);
+        if (result < 0.01) return 0.0;
+        t += max(f, 1e-4);
+    }
+    return clamp(result, 0.0, 1.0);
+}
+
+// Ambient occlusion from 5 distances along the normal.
+float ambient_occlusion(vec3 p, vec3 n) {
+    float occlusion = 0.0, weight = 1.0;
+    for (int i = 0; i < 5; ++i) {
+        float h = 0.004 + 0.05 * float(i) / 4.0;
+        occlusion += (h - field_value(p + h * n)) * weight;
+        weight *= 0.85;
+    }
+    return clamp(1.0 - 2.5 * occlusion / 0.05, 0.0, 1.0);
+}
+
 // Rotates a vector by a unit quaternion (x, y, z, w).
 vec3 rotate(vec4 q, vec3 v) {
     vec3 t = 2.0 * cross(q.xyz, v);
@@ -149,11 +192,18 @@ void main() {
     vec3 f = normalize(params.forward.xyz), r = normalize(params.right.xyz), u = normalize(params.up.xyz);
     vec3 normal = rotate(params.rotation, h.normal);
     vec3 colour = background_colour();
+    float shadow = 1.0, occlusion = 1.0;
+    if (h.hit && view == VIEW_SHADED) {
+        vec3 hit = origin + h.t * dir;
+        if ((outputs & SHADE_SOFT_SHADOWS) != 0u)
+            shadow = soft_shadow(hit + h.normal * 2e-3, key_light(f, r, u), 2e-3);
+        if ((outputs & SHADE_AMBIENT_OCCLUSION) != 0u) occlusion = ambient_occlusion(hit, h.normal);
+    }
     if (h.hit) {
         if (view == VIEW_NORMALS) colour = normal * 0.5 + 0.5;
         else if (view == VIEW_LEVEL_HEATMAP) colour = heat(float(h.level) / float(max(max_level, 1u)));
         else if (view == VIEW_STEPS_HEATMAP) colour = heat(float(h.steps) / float(max_steps_for_heat(max_steps)));
-        else colour = shade(h.normal, f, r, u);
+        else colour = shade(h.normal, f, r, u, shadow, occlusion);
     } else if (view == VIEW_STEPS_HEATMAP) {
         colour = heat(float(h.steps) / float(max_steps_for_heat(max_steps))) * 0.5;
     }

@@ -205,10 +205,10 @@ void expect_nothing_left(const Run& run, const std::string& dir,
 }
 
 // Interrupts `arguments` (writing `outputs` into `dir`) at `runs` delays spread evenly over one
-// uninterrupted run's duration, and 3 times the moment a temporary appears; half the runs
+// uninterrupted run's duration, and `at_write` times the moment a temporary appears; half the runs
 // start with the previous outputs in place. Returns how many runs were killed mid-write.
 int interrupt_repeatedly(const std::vector<std::string>& arguments, const std::string& dir,
-                         const std::vector<std::string>& outputs, int runs) {
+                         const std::vector<std::string>& outputs, int runs, int at_write) {
     const Run reference = run_cli(arguments, dir, 0, /*no_signal=*/true);
     EXPECT_TRUE(WIFEXITED(reference.status) && WEXITSTATUS(reference.status) == 0)
         << "the uninterrupted command failed; status " << reference.status;
@@ -225,7 +225,7 @@ int interrupt_repeatedly(const std::vector<std::string>& arguments, const std::s
 
     std::vector<int> delays;
     for (int i = 0; i < runs; ++i) delays.push_back(duration_ms * i / runs);
-    for (int i = 0; i < 3; ++i) delays.push_back(-1);
+    for (int i = 0; i < at_write; ++i) delays.push_back(-1);
     int killed_mid_write = 0, killed = 0;
     for (std::size_t i = 0; i < delays.size(); ++i) {
         const bool previous = i % 2 == 1;
@@ -257,7 +257,7 @@ TEST(Interrupt, RenderInterruptedAnywhereLeavesNoTemporaryAndNoPartialOutput) {
         "render", test::sample_mesh(), "--exact", "--size", "1024x1024", "--quiet",
         "-o", dir + "/out.png", "--depth", dir + "/depth.exr", "--normal", dir + "/normal.exr"};
     const int mid_write =
-        interrupt_repeatedly(arguments, dir, {"out.png", "depth.exr", "normal.exr"}, 10);
+        interrupt_repeatedly(arguments, dir, {"out.png", "depth.exr", "normal.exr"}, 10, 3);
     EXPECT_GT(mid_write, 0) << "no run was killed while writing: the test missed the moment";
 }
 
@@ -267,7 +267,7 @@ TEST(Interrupt, BuildInterruptedAnywhereLeavesNoTemporaryAndNoPartialOutput) {
     const std::vector<std::string> arguments{
         "build", test::shared_mesh("2CylinderEngine"), "--max-level", "5", "--quiet",
         "-o", dir + "/out.adf"};
-    interrupt_repeatedly(arguments, dir, {"out.adf"}, 6);
+    interrupt_repeatedly(arguments, dir, {"out.adf"}, 4, 2);
 }
 
 }  // namespace

@@ -138,10 +138,9 @@ void run_cycles(Context& context, CountingAllocator& counter, int cycles, int wa
     const Camera camera = orbit_camera(*parse_orbit("orbit:30,20,1.6"), adf.bbox_min, adf.bbox_max);
     const auto start = std::chrono::steady_clock::now();
     std::unique_ptr<Tracer> tracer;
-    const int tracer_period = std::getenv("VKADF_TRACER_PERIOD") ? std::atoi(std::getenv("VKADF_TRACER_PERIOD")) : 100;
     Frame first;
     for (int cycle = 1; cycle <= cycles; ++cycle) {
-        if ((cycle - 1) % tracer_period == 0) {
+        if ((cycle - 1) % 100 == 0) {
             tracer.reset();
             auto created = Tracer::create(context);
             ASSERT_TRUE(created) << "cycle " << cycle << ": " << created.message();
@@ -233,9 +232,9 @@ TEST(Lifecycle, ValidatedCyclesAreSilentAndDoNotGrow) {
     auto context = counted_context(counter, callbacks, /*validation=*/true);
     ASSERT_TRUE(context);
     CycleReport r;
-    run_cycles(*context, counter, 200, 100, r);
-    print("with validation", 200, 100, r);
-    EXPECT_EQ(r.live_at_end, r.live_at_warm) << "host allocations grew between cycles 100 and 200";
+    run_cycles(*context, counter, 1000, 100, r);
+    print("with validation", 1000, 100, r);
+    EXPECT_EQ(r.live_at_end, r.live_at_warm) << "host allocations grew between cycles 100 and 1000";
     test::expect_validation_clean(*context);
 }
 

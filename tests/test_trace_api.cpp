@@ -161,3 +161,45 @@ TEST(TraceApi, OnlyTheColourTargetIsRequired) {
     EXPECT_FALSE(scene->tracer->bind(scene->gpu, targets).ok());  // no colour view
     test::expect_validation_clean(*scene->context);
 }
+
+// Soft shadows and ambient occlusion only ever darken, and do darken the knot where its tube
+// passes under itself.
+TEST(TraceApi, ShadowsAndOcclusionDarkenWhereTheKnotCoversItself) {
+    if (!test::has_shared()) GTEST_SKIP() << "../shared not present";
+    auto mesh = load_gltf(test::shared_mesh("knot"));
+    ASSERT_TRUE(mesh.ok());
+    auto oracle = DistanceOracle::create(mesh.value());
+    BuildParams params;
+    params.max_level = 6;
+    auto adf = build_adf(*oracle.value(), params);
+    ASSERT_TRUE(adf.ok());
+    auto context = test::validated_context();
+    ASSERT_TRUE(context);
+    auto gpu = upload_adf(*context, adf.value());
+    ASSERT_TRUE(gpu.ok());
+    GpuAdf gpu_adf = gpu.value();
+    {
+        auto tracer = Tracer::create(*context);
+        ASSERT_TRUE(tracer.ok());
+        auto renderer = OffscreenRenderer::create(*context, *tracer.value(), kSize, kSize);
+        ASSERT_TRUE(renderer.ok());
+        const Camera camera = orbit(adf.value());
+        TraceOptions plain, effects;
+        effects.soft_shadows = effects.ambient_occlusion = true;
+        auto a = renderer.value()->render(gpu_adf, camera, plain);
+        auto b = renderer.value()->render(gpu_adf, camera, effects);
+        ASSERT_TRUE(a.ok() && b.ok());
+        std::size_t darker = 0, brighter = 0;
+        for (std::size_t p = 0; p < a->depth.size(); ++p) {
+            if (!std::isfinite(a->depth[p])) continue;
+            const int da = a->colour[4 * p], db = b->colour[4 * p];
+            darker += db < da - 8;
+            brighter += db > da + 1;
+        }
+        std::printf("knot: %zu pixels darker with shadows and occlusion, %zu brighter\n", darker, brighter);
+        EXPECT_GT(darker, std::size_t(kSize * kSize / 100));
+        EXPECT_EQ(brighter, 0u);
+    }
+    destroy_gpu_adf(*context, gpu_adf);
+    test::expect_validation_clean(*context);
+}

@@ -55,7 +55,8 @@ constexpr const char* kUsage =
     "  --help                  this text\n\n"
     "keys: drag = rotate, scroll = zoom, right-drag = pan, F = frame the model,\n"
     "      1/2/3 = trilinear/pseudo-tricubic/tricubic, N/L/S/V = normals/level/steps/shaded view,\n"
-    "      P = screenshot (vkadf-screenshot-N.png), Esc = quit\n";
+    "      H/O = soft shadows/ambient occlusion on or off, P = screenshot (vkadf-screenshot-N.png),\n"
+    "      Esc = quit\n";
 
 constexpr int kFramesInFlight = 2;
 constexpr float kFov = 40.0f;
@@ -483,6 +484,8 @@ void Viewer::on_key(GLFWwindow* window, int key, int, int action, int) {
         case GLFW_KEY_L: v->trace_.view = View::level_heatmap; break;
         case GLFW_KEY_S: v->trace_.view = View::steps_heatmap; break;
         case GLFW_KEY_V: v->trace_.view = View::shaded; break;
+        case GLFW_KEY_H: v->trace_.soft_shadows = !v->trace_.soft_shadows; break;
+        case GLFW_KEY_O: v->trace_.ambient_occlusion = !v->trace_.ambient_occlusion; break;
         case GLFW_KEY_F:
             v->orbit_ = v->options_.orbit;
             v->pan_ = glm::vec3(0.0f);

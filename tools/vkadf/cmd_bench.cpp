@@ -26,7 +26,7 @@ int cmd_bench(int argc, char** argv) {
     OptionSpec spec;
     spec.with_value = {"--size", "--frames", "--warmup", "--modes", "--camera", "--orbit-sweep", "--json", "--fov",
                        "--max-steps"};
-    spec.flags = {"--validation"};
+    spec.flags = {"--validation", "--effects"};
     add_build_options(spec);
     spec.with_value.erase("--mode");
     auto parsed = parse_args(argc, argv, 2, spec, "bench");
@@ -47,6 +47,7 @@ int cmd_bench(int argc, char** argv) {
                     "  --orbit-sweep N     N views evenly around the model instead of one camera\n"
                     "  --fov DEG           (default 40)\n"
                     "  --max-steps N       sphere-tracing steps per ray (default 256)\n"
+                    "  --effects           also time each input with soft shadows and ambient occlusion\n"
                     "  --json OUT.json     also write the results as JSON\n"
                     "build options, when IN is a mesh (--mode is replaced by --modes):\n%s",
                     kBuildOptionsHelp);
@@ -80,12 +81,17 @@ int cmd_bench(int argc, char** argv) {
     }
 
     // What to benchmark: (label, ADF) pairs, built or loaded up front.
-    std::vector<std::pair<std::string, LoadedAdf>> inputs;
+    struct Input {
+        std::string label;
+        LoadedAdf loaded;
+        bool effects = false;
+    };
+    std::vector<Input> inputs;
     for (const std::string& path : args.positional) {
         if (!is_mesh_path(path)) {
             auto loaded = load_or_build(path, args, false);
             if (!loaded) return fail(loaded.message());
-            inputs.emplace_back(to_string(loaded->adf.mode), std::move(loaded.value()));
+            inputs.push_back({to_string(loaded->adf.mode), std::move(loaded.value())});
             continue;
         }
         std::stringstream modes(args.get("--modes", "trilinear,pseudo-tricubic"));
@@ -99,8 +105,14 @@ int cmd_bench(int argc, char** argv) {
             if (!loaded) return fail(loaded.message());
             std::fprintf(stderr, "  %zu cells, %.3f MiB, %.2f s\n", loaded->adf.nodes.size(),
                          double(gpu_bytes(loaded->adf)) / (1 << 20), loaded->stats.seconds);
-            inputs.emplace_back(to_string(mode.value()), std::move(loaded.value()));
+            inputs.push_back({to_string(mode.value()), std::move(loaded.value())});
         }
+    }
+
+    if (args.has("--effects")) {
+        const std::size_t plain = inputs.size();
+        for (std::size_t i = 0; i < plain; ++i)
+            inputs.push_back({inputs[i].label + "+shadows+ao", inputs[i].loaded, true});
     }
 
     auto context = make_context(args);
@@ -116,7 +128,9 @@ int cmd_bench(int argc, char** argv) {
     double first_median = 0.0;
     std::printf("%-16s %9s %9s %9s %9s %9s %9s %10s %9s %9s %9s %7s\n", "mode", "cells", "MiB", "median", "p95",
                 "min", "wall", "Mrays/s", "steps", "max", "cells/ray", "ratio");
-    for (auto& [label, loaded] : inputs) {
+    for (const Input& input : inputs) {
+        const std::string& label = input.label;
+        const LoadedAdf& loaded = input.loaded;
         const Adf& adf = loaded.adf;
         auto gpu = upload_adf(ctx, adf);
         if (!gpu) return fail(gpu.message());
@@ -132,6 +146,8 @@ int cmd_bench(int argc, char** argv) {
             TraceOptions options;
             options.stats = true;
             options.max_steps = std::uint32_t(max_steps.value());
+            options.soft_shadows = input.effects;
+            options.ambient_occlusion = input.effects;
             // Statistics from one read-back frame; timings from frames that only render.
             auto frame = renderer.value()->render(gpu_adf, camera, options, nullptr, true);
             if (!frame) {

@@ -32,7 +32,7 @@ Status write_outputs(const Args& args, const Frame& frame) {
 int cmd_render(int argc, char** argv) {
     OptionSpec spec;
     spec.with_value = {"-o", "--depth", "--normal", "--camera", "--fov", "--size", "--view", "--max-steps"};
-    spec.flags = {"--exact", "--validation", "--json", "--quiet"};
+    spec.flags = {"--exact", "--validation", "--json", "--quiet", "--shadows", "--ao"};
     add_build_options(spec);
     auto parsed = parse_args(argc, argv, 2, spec, "render");
     if (!parsed) return fail(parsed.message());
@@ -53,6 +53,8 @@ int cmd_render(int argc, char** argv) {
                     "  --view V             shaded (default), normals, level (octree level heat map),\n"
                     "                       steps (sphere-tracing steps heat map)\n"
                     "  --max-steps N        sphere-tracing steps per ray (default 256)\n"
+                    "  --shadows            soft shadows of the key light, traced through the ADF\n"
+                    "  --ao                 ambient occlusion from the ADF's distances\n"
                     "  --exact              exact ray casting of the mesh (needs a mesh)\n"
                     "  --validation         run with the Vulkan validation layer (or VKADF_VALIDATION=1)\n"
                     "  --json               print timings and statistics as JSON\n"
@@ -89,6 +91,8 @@ int cmd_render(int argc, char** argv) {
         options.max_steps = std::uint32_t(m.value());
     }
     options.stats = true;
+    options.soft_shadows = args.has("--shadows");
+    options.ambient_occlusion = args.has("--ao");
     const bool json = args.has("--json");
 
     if (args.has("--exact")) {

@@ -33,6 +33,10 @@ struct TraceOptions {
     bool normal = true;             // write the normal target
     bool stats = false;             // write steps | cells << 16 per pixel
     bool hw_depth = false;          // write clip z / clip w of the hit
+    // Shading that only a distance field gives cheaply, traced through the same ADF (shaded
+    // view only): soft shadows of the key light, and ambient occlusion.
+    bool soft_shadows = false;
+    bool ambient_occlusion = false;
 };
 Status validate(const TraceOptions& options);
 

@@ -261,7 +261,9 @@ Status Tracer::record(VkCommandBuffer cmd, const TraceBinding& binding, const Gp
     params.depth_w = glm::vec4(to_clip[0][3], to_clip[1][3], to_clip[2][3], to_clip[3][3]);
     params.rotation = glm::vec4(q.x, q.y, q.z, q.w);
     const std::uint32_t outputs = (options.depth ? L::OUTPUT_DEPTH : 0u) | (options.normal ? L::OUTPUT_NORMAL : 0u) |
-                                  (options.stats ? L::OUTPUT_STATS : 0u) | (options.hw_depth ? L::OUTPUT_HW_DEPTH : 0u);
+                                  (options.stats ? L::OUTPUT_STATS : 0u) | (options.hw_depth ? L::OUTPUT_HW_DEPTH : 0u) |
+                                  (options.soft_shadows ? L::SHADE_SOFT_SHADOWS : 0u) |
+                                  (options.ambient_occlusion ? L::SHADE_AMBIENT_OCCLUSION : 0u);
     params.size = glm::uvec4(binding.width, binding.height, options.max_steps | (std::uint32_t(options.view) << 16),
                              outputs | (adf.max_level << 8));
 
