@@ -4,7 +4,8 @@
 # runs them: test_build, test_distance, test_reconstruct. Any data race TSan reports fails the
 # run (halt_on_error). Embree and TBB are Debian's uninstrumented libraries: races inside them
 # cannot be seen, and their own synchronisation is invisible to TSan, hence the suppressions
-# for their frames in the generated suppression file below. Exit status: failing executables.
+# for stacks through them in the generated suppression file below. Exit status: the number of
+# failing executables.
 #
 #   scripts/tsan.sh [EXECUTABLE...]
 set -uo pipefail
@@ -27,7 +28,12 @@ echo "tsan.sh: build $(($(date +%s) - start)) s"
 
 suppressions="$build/tsan.supp"
 cat >"$suppressions" <<'SUPP'
-# Uninstrumented system libraries: TSan cannot see their synchronisation.
+# Uninstrumented system libraries: TSan cannot see their synchronisation. TBB's hand-off of
+# work to its threads inside rtcNewDevice (called from create_distance_oracle, oracle.cpp)
+# looks like a race on Embree's own strings, written by the caller, read by a TBB worker.
+# Only that set-up is suppressed: vkadf's own threads (parallel_for) and the Embree queries
+# they make stay checked.
+race:create_distance_oracle
 called_from_lib:libembree3.so
 called_from_lib:libtbb.so
 SUPP

@@ -22,6 +22,7 @@ void main() {
     vec4 f = sample_field(local, leaf);
     // The value as the tracer's steps compute it, the gradient as its shading does.
     float value = reconstruct_value(load_cell(leaf.leaf), cell_uvw(leaf, clamp(local, vec3(0.0), vec3(1.0))), leaf.size);
-    results[i] = vec4(value * root_size, f.yzw);
+    // Empty leaves keep no corners on the GPU (adf.h: compact_for_gpu): nothing to compare.
+    results[i] = leaf.type == NODE_LEAF_SURFACE ? vec4(value * root_size, f.yzw) : vec4(uintBitsToFloat(0x7FC00000u));
     leaf_nodes[i] = leaf.node;
 }

@@ -122,11 +122,12 @@ Hit trace(vec3 o, vec3 d) {
     return h;
 }
 
-// The reconstruction's value at a point (root units), with a full descent; empty leaves use
-// their corner samples too (fine for shading effects, which need no error bound).
+// The reconstruction's value at a point (root units), with a full descent.
 float field_value(vec3 local) {
     local = clamp(local, vec3(0.0), vec3(1.0));
     Leaf leaf = find_leaf(local);
+    // Empty leaves have no corners on the GPU; the surface is at least half a cell away.
+    if (leaf.type != NODE_LEAF_SURFACE) return 0.5 * leaf.size;
     return reconstruct_value(load_cell(leaf.leaf), cell_uvw(leaf, local), leaf.size);
 }
 

@@ -168,3 +168,25 @@ TEST(Build, BunnyPseudoTricubicNeedsLessThanHalfTheCells) {
     EXPECT_NEAR(double(tri.nodes.size()), 78577.0, 0.01 * 78577.0);
     EXPECT_NEAR(double(pseudo.nodes.size()), 34209.0, 0.01 * 34209.0);
 }
+
+TEST(Build, TheGpuCopyKeepsOnlySurfaceLeavesAndTheirCorners) {
+    test::SphereOracle sphere(glm::dvec3(0.0), 0.4);
+    BuildStats stats;
+    const Adf adf = build(sphere, Mode::pseudo_tricubic, 6, 1e-3, true, &stats);
+    const Adf gpu = compact_for_gpu(adf);
+    ASSERT_TRUE(validate(gpu).ok()) << validate(gpu).message();
+    EXPECT_EQ(gpu.nodes.size(), adf.nodes.size());
+    EXPECT_EQ(gpu.leaf_count(), stats.surface_leaves);
+    EXPECT_LT(gpu.corner_count(), adf.corner_count());
+    EXPECT_LT(gpu_bytes(adf), 0.8 * (adf.nodes.size() * 4 + adf.leaf_corners.size() * 4 + adf.corner_values.size() * 2));
+    // Same reconstruction in every surface leaf.
+    for (std::size_t i = 0; i < adf.nodes.size(); ++i) {
+        if ((adf.nodes[i] >> layout::NODE_TYPE_SHIFT) != layout::NODE_LEAF_SURFACE) continue;
+        const CellSamples a = cell_samples(adf, adf.nodes[i] & layout::NODE_PAYLOAD_MASK);
+        const CellSamples b = cell_samples(gpu, gpu.nodes[i] & layout::NODE_PAYLOAD_MASK);
+        for (int c = 0; c < 8; ++c) {
+            EXPECT_EQ(a.f[c], b.f[c]);
+            EXPECT_EQ(a.g[c], b.g[c]);
+        }
+    }
+}

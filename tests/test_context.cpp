@@ -472,8 +472,10 @@ TEST(Resources, BufferAndImageRoundTrips) {
 
 // ---- upload_adf -------------------------------------------------------------------------------
 
-// Checks every texel of the corner image, and both buffers, against the ADF.
-void expect_uploaded(Context& context, const Adf& adf, const GpuAdf& gpu) {
+// Checks every texel of the corner image, and both buffers, against the ADF as the GPU holds
+// it (compact_for_gpu: only surface leaves and their corners).
+void expect_uploaded(Context& context, const Adf& full, const GpuAdf& gpu) {
+    const Adf adf = compact_for_gpu(full);
     EXPECT_EQ(gpu.mode, adf.mode);
     EXPECT_EQ(gpu.max_level, adf.max_level);
     EXPECT_EQ(gpu.root_min, adf.root_min);
@@ -543,16 +545,25 @@ TEST(UploadAdf, RootOnlyAdfInEveryModeMatchesLayout) {
 }
 
 TEST(UploadAdf, ManyCornersFillSeveralRows) {
-    // 700 corners (tricubic: 1400 texels, 6 rows): texel positions past the first row.
+    // 64 surface leaves with 8 corners each, all distinct: 512 corners (tricubic: 1024 texels,
+    // 4 rows), so texel positions go past the first row.
     auto context = validated_context();
     ASSERT_TRUE(context);
     for (Mode mode : {Mode::trilinear, Mode::tricubic}) {
         SCOPED_TRACE(to_string(mode));
         Adf adf = root_only_adf(mode);
-        adf.leaf_corners = {0, 1, 2, 3, 4, 5, 6, 699};
+        adf.max_level = 2;
+        adf.nodes = {(0u << 30) | 1u};
+        for (std::uint32_t c = 0; c < 8; ++c) adf.nodes.push_back((0u << 30) | (9u + 8u * c));
+        adf.leaf_corners.clear();
+        for (std::uint32_t leaf = 0; leaf < 64; ++leaf) {
+            adf.nodes.push_back((1u << 30) | leaf);
+            for (std::uint32_t c = 0; c < 8; ++c) adf.leaf_corners.push_back(8 * leaf + c);
+        }
         adf.corner_values.clear();
-        for (std::uint32_t i = 0; i < 700 * values_per_corner(mode); ++i)
+        for (std::uint32_t i = 0; i < 512 * values_per_corner(mode); ++i)
             adf.corner_values.push_back(float(int(i % 4001) - 2000) * 0.5f);  // exact in fp16
+        ASSERT_TRUE(validate(adf)) << validate(adf).message();
         auto gpu = upload_adf(*context, adf);
         ASSERT_TRUE(gpu) << gpu.message();
         expect_uploaded(*context, adf, *gpu);

@@ -45,8 +45,8 @@ std::vector<glm::vec3> points_in_leaves(const Adf& adf, std::size_t count) {
         const LeafLookup cell = find_leaf(adf, local);
         if (glm::any(glm::lessThan(cell.uvw, glm::vec3(0.02f))) || glm::any(glm::greaterThan(cell.uvw, glm::vec3(0.98f))))
             continue;
-        // Half the points in surface leaves: those are the ones the tracer reconstructs.
-        if (cell.type != layout::NODE_LEAF_SURFACE && points.size() % 2 == 0) continue;
+        // Surface leaves only: the GPU keeps no corners for empty ones (compact_for_gpu).
+        if (cell.type != layout::NODE_LEAF_SURFACE) continue;
         points.push_back(glm::vec3(adf.root_min) + local * float(adf.root_size));
     }
     return points;

@@ -57,13 +57,14 @@ void write_text(const std::string& path, const std::string& text) {
 // Forks a child that installs the handlers and starts writing `dir`/out.bin; once the
 // temporary holds data, the child tells the parent through a pipe and waits to be killed.
 // Returns the child's wait status.
-int interrupt_a_write(const std::string& dir, int signal_number, bool* saw_temporary) {
+int interrupt_a_write(const std::string& dir, int signal_number, bool* saw_temporary,
+                      bool install = true) {
     int ready[2];
     if (pipe(ready) != 0) return -1;
     const pid_t child = fork();
     if (child == 0) {
         close(ready[0]);
-        install_interrupt_cleanup();
+        if (install) install_interrupt_cleanup();
         const Status s = write_atomically(dir + "/out.bin", [&](const std::string& temp) -> Status {
             std::FILE* file = std::fopen(temp.c_str(), "wb");
             if (!file) return Error{"cannot create the temporary"};
@@ -100,6 +101,17 @@ TEST(Interrupt, SignalDuringAWriteRemovesTheTemporaryAndKeepsThePreviousFile) {
         EXPECT_EQ(temporaries_in(dir), std::vector<std::string>{});
         EXPECT_EQ(read_all(dir + "/out.bin"), "the previous, complete file");
     }
+}
+
+TEST(Interrupt, WithoutTheHandlersTheTemporaryStays) {
+    // The control: the same interrupted write without install_interrupt_cleanup() does leave
+    // the temporary, so the test above sees what the handlers do.
+    const std::string dir = test::temp_dir();
+    bool saw_temporary = false;
+    const int status = interrupt_a_write(dir, SIGINT, &saw_temporary, /*install=*/false);
+    ASSERT_TRUE(WIFSIGNALED(status));
+    EXPECT_EQ(temporaries_in(dir).size(), 1u);
+    fs::remove_all(dir);
 }
 
 TEST(Interrupt, InheritedIgnoredSigintStaysIgnored) {
@@ -264,6 +276,8 @@ TEST(Interrupt, RenderInterruptedAnywhereLeavesNoTemporaryAndNoPartialOutput) {
 TEST(Interrupt, BuildInterruptedAnywhereLeavesNoTemporaryAndNoPartialOutput) {
     if (!test::has_shared()) GTEST_SKIP() << "../shared not present";
     const std::string dir = test::temp_dir();
+    // 1-2 s here (5 s under load): interrupted in the distance computation, and (at_write) while
+    // the 0.3 MB .adf is being written.
     const std::vector<std::string> arguments{
         "build", test::shared_mesh("2CylinderEngine"), "--max-level", "5", "--quiet",
         "-o", dir + "/out.adf"};

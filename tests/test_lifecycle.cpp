@@ -1,8 +1,8 @@
 // Create/upload/render/destroy, a thousand times: nothing grows. The host allocations Vulkan
-// makes through the context's VkAllocationCallbacks are counted, and so is the process's
-// resident memory, between cycle 100 (everything warmed up: pipelines JIT-compiled, driver
-// pools at their working size) and the last cycle. The frames stay identical, and the
-// validation layer has nothing to say.
+// makes through the context's VkAllocationCallbacks are counted, and so are the process's heap
+// and resident memory, between cycle 100 (everything warmed up: pipelines JIT-compiled, driver
+// pools at their working size) and cycle 1000. The frames stay identical, and the validation
+// layer has nothing to say. VKADF_LIFECYCLE_TRACE=1 prints the numbers every 100 cycles.
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -106,6 +106,20 @@ std::size_t resident_bytes() {
     return resident_pages * std::size_t(sysconf(_SC_PAGESIZE));
 }
 
+// The process's memory, measured after handing glibc's free pages back to the system
+// (malloc_trim): without that, RSS also moves with whatever the allocator happens to keep
+// (measured: +16 MiB over 900 cycles untrimmed, +0.6..1.4 MiB trimmed), which says nothing
+// about leaks. `heap` is what is allocated through malloc by anyone (vkadf, loader, driver,
+// LLVM), including what the Vulkan callbacks do not see.
+struct Memory {
+    std::size_t rss = 0, heap = 0;
+};
+Memory measure_memory() {
+    malloc_trim(0);
+    const struct mallinfo2 m = mallinfo2();
+    return {resident_bytes(), m.uordblks + m.hblkhd};
+}
+
 // The bunny at max level 4: a few hundred leaves, built once for every test of the file.
 const Adf& tiny_adf() {
     static const Adf adf = [] {
@@ -124,7 +138,7 @@ const Adf& tiny_adf() {
 
 struct CycleReport {
     std::size_t live_at_warm = 0, live_at_end = 0;  // host allocations via the callbacks
-    std::size_t rss_at_warm = 0, rss_at_end = 0;    // bytes
+    Memory at_warm, at_end;
     double seconds = 0.0;
 };
 
@@ -165,20 +179,18 @@ void run_cycles(Context& context, CountingAllocator& counter, int cycles, int wa
             }
         }
         destroy_gpu_adf(context, gpu_adf);
-        if (std::getenv("VKADF_LIFECYCLE_TRACE") && cycle % 100 == 0) {
-            malloc_trim(0);
-            const struct mallinfo2 m = mallinfo2();
-            std::printf("cycle %d: rss %.2f MiB, malloc in use %.2f MiB, callbacks live %zu\n", cycle,
-                        resident_bytes() / 1048576.0, (m.uordblks + m.hblkhd) / 1048576.0,
-                        counter.live_count());
+        if (std::getenv("VKADF_LIFECYCLE_TRACE") && cycle % 100 == 0) {  // for looking closer
+            const Memory m = measure_memory();
+            std::printf("cycle %d: RSS %.2f MiB, heap %.2f MiB, live via callbacks %zu\n", cycle,
+                        m.rss / 1048576.0, m.heap / 1048576.0, counter.live_count());
         }
         if (cycle == warm) {
             report.live_at_warm = counter.settled_live_count(0);
-            report.rss_at_warm = resident_bytes();
+            report.at_warm = measure_memory();
         }
     }
     report.live_at_end = counter.settled_live_count(report.live_at_warm);
-    report.rss_at_end = resident_bytes();
+    report.at_end = measure_memory();
     report.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     tracer.reset();
 }
@@ -196,22 +208,28 @@ std::unique_ptr<Context> counted_context(CountingAllocator& counter,
     return std::move(created.value());
 }
 
+double kib(std::size_t from, std::size_t to) { return (double(to) - double(from)) / 1024.0; }
+
 void print(const char* what, int cycles, int warm, const CycleReport& r) {
-    std::printf("%s: %d cycles in %.1f s (%.1f ms each); host allocations live after cycle %d: "
-                "%zu, after %d: %zu; RSS %.1f MiB -> %.1f MiB (%+.0f KiB)\n",
+    std::printf("%s: %d cycles in %.1f s (%.1f ms each); live host allocations via the callbacks "
+                "after cycle %d: %zu, after %d: %zu; RSS %.1f -> %.1f MiB (%+.0f KiB), heap %.1f -> "
+                "%.1f MiB (%+.0f KiB)\n",
                 what, cycles, r.seconds, 1e3 * r.seconds / cycles, warm, r.live_at_warm, cycles,
-                r.live_at_end, r.rss_at_warm / 1048576.0, r.rss_at_end / 1048576.0,
-                (double(r.rss_at_end) - double(r.rss_at_warm)) / 1024.0);
+                r.live_at_end, r.at_warm.rss / 1048576.0, r.at_end.rss / 1048576.0,
+                kib(r.at_warm.rss, r.at_end.rss), r.at_warm.heap / 1048576.0,
+                r.at_end.heap / 1048576.0, kib(r.at_warm.heap, r.at_end.heap));
 }
 
-// The RSS slack: allocator fragmentation and glibc's per-thread arenas may move a few pages;
-// a leak of even 4 KiB per cycle would be 3.5 MiB over 900 cycles.
-constexpr double kRssSlackBytes = 2.0 * 1048576.0;
+// Slack for what is not a leak: LLVM (lavapipe's shader compiler) keeps a little state per
+// pipeline compiled that levels off (heap +0.1..0.2 MiB over the 9 Tracer::create after cycle
+// 100, the same with 45), and page granularity. A leak of 1 KiB per cycle would be 0.9 MiB of
+// heap over the 900 cycles measured; one of 4 KiB, 3.5 MiB of RSS.
+constexpr double kHeapSlackKiB = 512.0;
+constexpr double kRssSlackKiB = 3072.0;
 
 TEST(Lifecycle, ThousandCyclesDoNotGrow) {
     CountingAllocator counter;
     const VkAllocationCallbacks callbacks = counter.callbacks();
-    const std::size_t live_before = counter.live_count();
     {
         auto context = counted_context(counter, callbacks, /*validation=*/false);
         ASSERT_TRUE(context);
@@ -219,13 +237,18 @@ TEST(Lifecycle, ThousandCyclesDoNotGrow) {
         run_cycles(*context, counter, 1000, 100, r);
         print("without validation", 1000, 100, r);
         EXPECT_EQ(r.live_at_end, r.live_at_warm) << "host allocations grew between cycles 100 and 1000";
-        EXPECT_LT(double(r.rss_at_end) - double(r.rss_at_warm), kRssSlackBytes)
+        EXPECT_LT(kib(r.at_warm.heap, r.at_end.heap), kHeapSlackKiB)
+            << "the heap grew between cycles 100 and 1000";
+        EXPECT_LT(kib(r.at_warm.rss, r.at_end.rss), kRssSlackKiB)
             << "resident memory grew between cycles 100 and 1000";
     }
     // The context gives everything back when it goes.
-    EXPECT_EQ(counter.settled_live_count(live_before), live_before);
+    EXPECT_EQ(counter.settled_live_count(0), 0u) << "allocations left after the context was destroyed";
 }
 
+// The same under the validation layer, which must stay silent. Only the callbacks' count is
+// compared here: the layer's own bookkeeping grows the heap and RSS (+0.4 MiB heap, +3.7 MiB
+// RSS over 900 cycles, measured), and it allocates through malloc, not through the callbacks.
 TEST(Lifecycle, ValidatedCyclesAreSilentAndDoNotGrow) {
     CountingAllocator counter;
     const VkAllocationCallbacks callbacks = counter.callbacks();

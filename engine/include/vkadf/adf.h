@@ -55,7 +55,12 @@ struct Adf {
     std::size_t corner_count() const;
 };
 
-// Bytes the ADF takes on the GPU: node buffer, leaf buffer and the 3D image as allocated.
+// The ADF as the GPU holds it: the tracer never reconstructs inside empty leaves (it crosses
+// them whole), so only surface leaves keep a leaf record and only their corners are uploaded;
+// empty leaves' node words point at leaf 0. The result is a valid Adf.
+Adf compact_for_gpu(const Adf& adf);
+// Bytes the ADF takes on the GPU (compact_for_gpu): node buffer, leaf buffer and the 3D image
+// as allocated.
 std::size_t gpu_bytes(const Adf& adf);
 // The 3D image extent that holds the corner texels (width, height, depth).
 glm::uvec3 corner_image_extent(const Adf& adf);

@@ -26,12 +26,48 @@ glm::uvec3 corner_image_extent(const Adf& adf) {
     return glm::uvec3(L::IMAGE_WIDTH, std::uint32_t(height), std::uint32_t(depth));
 }
 
-std::size_t gpu_bytes(const Adf& adf) {
+Adf compact_for_gpu(const Adf& adf) {
+    Adf gpu = adf;
+    gpu.nodes.clear();
+    gpu.leaf_corners.clear();
+    gpu.corner_values.clear();
+    const std::uint32_t per_corner = values_per_corner(adf.mode);
+    std::vector<std::uint32_t> corner_map(adf.corner_count(), ~0u);
+    auto keep_corner = [&](std::uint32_t c) {
+        if (corner_map[c] == ~0u) {
+            corner_map[c] = std::uint32_t(gpu.corner_values.size() / per_corner);
+            gpu.corner_values.insert(gpu.corner_values.end(), adf.corner_values.begin() + std::size_t(c) * per_corner,
+                                     adf.corner_values.begin() + std::size_t(c + 1) * per_corner);
+        }
+        return corner_map[c];
+    };
+    gpu.nodes.reserve(adf.nodes.size());
+    for (std::uint32_t word : adf.nodes) {
+        const std::uint32_t type = word >> L::NODE_TYPE_SHIFT;
+        if (type == L::NODE_LEAF_SURFACE) {
+            const std::uint32_t leaf = word & L::NODE_PAYLOAD_MASK;
+            gpu.nodes.push_back((type << L::NODE_TYPE_SHIFT) | std::uint32_t(gpu.leaf_count()));
+            for (std::uint32_t c = 0; c < 8; ++c) gpu.leaf_corners.push_back(keep_corner(adf.leaf_corners[8 * leaf + c]));
+        } else if (type == L::NODE_LEAF_EMPTY) {
+            gpu.nodes.push_back(type << L::NODE_TYPE_SHIFT);  // leaf 0: never read by the tracer
+        } else {
+            gpu.nodes.push_back(word);
+        }
+    }
+    if (gpu.leaf_corners.empty()) {  // nothing near the surface: one placeholder leaf
+        gpu.leaf_corners.assign(8, 0);
+        gpu.corner_values.assign(per_corner, 0.0f);
+    }
+    return gpu;
+}
+
+static std::size_t allocated_bytes(const Adf& adf) {
     const glm::uvec3 e = corner_image_extent(adf);
     const std::size_t texel_bytes = adf.mode == Mode::trilinear ? 2 : 8;
-    return adf.nodes.size() * 4 + adf.leaf_corners.size() * 4 +
-           std::size_t(e.x) * e.y * e.z * texel_bytes;
+    return adf.nodes.size() * 4 + adf.leaf_corners.size() * 4 + std::size_t(e.x) * e.y * e.z * texel_bytes;
 }
+
+std::size_t gpu_bytes(const Adf& adf) { return allocated_bytes(compact_for_gpu(adf)); }
 
 void root_cube(glm::vec3 bbox_min, glm::vec3 bbox_max, glm::dvec3& root_min, double& root_size) {
     const glm::dvec3 lo(bbox_min), hi(bbox_max);

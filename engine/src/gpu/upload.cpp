@@ -33,9 +33,11 @@ std::vector<std::uint16_t> corner_texels(const Adf& adf, std::size_t texel_count
 
 }  // namespace
 
-Result<GpuAdf> upload_adf(Context& context, const Adf& adf) {
-    if (auto valid = validate(adf); !valid)
+Result<GpuAdf> upload_adf(Context& context, const Adf& full) {
+    if (auto valid = validate(full); !valid)
         return Error{"cannot upload the ADF: " + valid.message()};
+    // Only what the tracer reads goes to the GPU (adf.h: compact_for_gpu).
+    const Adf adf = compact_for_gpu(full);
 
     // Device limits that validate() cannot know about.
     const VkPhysicalDeviceLimits& limits = context.properties().limits;
