@@ -10,6 +10,7 @@ packages=(
   nlohmann-json3-dev zlib1g-dev
   libgtest-dev xvfb xauth jq
   libopenvdb-dev libboost-dev libboost-iostreams-dev libtbb-dev
+  clang-14 libclang-rt-14-dev  # libFuzzer for scripts/fuzz.sh (a stage of scripts/test.sh)
 )
 missing=()
 for p in "${packages[@]}"; do

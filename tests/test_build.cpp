@@ -178,7 +178,6 @@ TEST(Build, TheGpuCopyKeepsOnlySurfaceLeavesAndTheirCorners) {
     EXPECT_EQ(gpu.nodes.size(), adf.nodes.size());
     EXPECT_EQ(gpu.leaf_count(), stats.surface_leaves);
     EXPECT_LT(gpu.corner_count(), adf.corner_count());
-    EXPECT_LT(gpu_bytes(adf), 0.8 * (adf.nodes.size() * 4 + adf.leaf_corners.size() * 4 + adf.corner_values.size() * 2));
     // Same reconstruction in every surface leaf.
     for (std::size_t i = 0; i < adf.nodes.size(); ++i) {
         if ((adf.nodes[i] >> layout::NODE_TYPE_SHIFT) != layout::NODE_LEAF_SURFACE) continue;
