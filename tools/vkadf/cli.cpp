@@ -5,6 +5,8 @@
 #include <cstdlib>
 #include <filesystem>
 
+#include <sys/resource.h>
+
 namespace vkadf::cli {
 
 int fail(const std::string& message) {
@@ -181,13 +183,19 @@ Json adf_json(const Adf& adf) {
     return j;
 }
 
+double peak_memory_mib() {
+    rusage usage{};
+    getrusage(RUSAGE_SELF, &usage);
+    return double(usage.ru_maxrss) / 1024.0;  // kilobytes on Linux
+}
+
 Json build_stats_json(const BuildStats& stats) {
     Json levels = Json::array();
     for (std::size_t l = 0; l < stats.levels.size(); ++l)
         levels.push_back({{"level", l}, {"cells", stats.levels[l].cells}, {"leaves", stats.levels[l].leaves},
                           {"tested", stats.levels[l].tested}});
     return {{"build_seconds", stats.seconds}, {"distance_queries", stats.distance_queries},
-            {"sign", to_string(stats.sign)}, {"levels", levels}};
+            {"sign", to_string(stats.sign)}, {"peak_memory_mib", peak_memory_mib()}, {"levels", levels}};
 }
 
 void print_adf_summary(const Adf& adf) {
@@ -207,8 +215,8 @@ void print_build_stats(const BuildStats& stats, const Adf& adf) {
     for (std::size_t l = 0; l < stats.levels.size(); ++l)
         std::printf("%5zu %10zu %10zu %10zu\n", l, stats.levels[l].cells, stats.levels[l].leaves, stats.levels[l].tested);
     print_adf_summary(adf);
-    std::printf("built in %.2f s (%zu exact distance queries, sign by %s)\n", stats.seconds, stats.distance_queries,
-                to_string(stats.sign));
+    std::printf("built in %.2f s (%zu exact distance queries, sign by %s), peak memory %.0f MiB\n", stats.seconds,
+                stats.distance_queries, to_string(stats.sign), peak_memory_mib());
 }
 
 Result<std::unique_ptr<Context>> make_context(const Args& args) {

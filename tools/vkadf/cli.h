@@ -58,6 +58,7 @@ Result<LoadedAdf> load_or_build(const std::string& path, const Args& args, bool 
 
 Json adf_json(const Adf& adf);  // the fields of `info --json`
 Json build_stats_json(const BuildStats& stats);
+double peak_memory_mib();  // of this process so far
 void print_adf_summary(const Adf& adf);
 void print_build_stats(const BuildStats& stats, const Adf& adf);
 

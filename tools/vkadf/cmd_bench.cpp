@@ -201,7 +201,10 @@ int cmd_bench(int argc, char** argv) {
         j["mean_cells"] = cells_sum / rays;
         j["hit_fraction"] = hits / rays;
         j["ratio_to_first"] = median / first_median;
-        if (loaded.built) j["build_seconds"] = loaded.stats.seconds;
+        if (loaded.built) {
+            j["build_seconds"] = loaded.stats.seconds;
+            j["build_peak_memory_mib"] = peak_memory_mib();
+        }
         std::printf("%-16s %9zu %9.3f %9.2f %9.2f %9.2f %9.2f %10.2f %9.1f %9.0f %9.1f %7.2f\n", label.c_str(),
                     adf.nodes.size(), double(gpu_bytes(adf)) / (1 << 20), median, p95, percentile(gpu_ms, 0.0),
                     percentile(wall_ms, 0.5),
