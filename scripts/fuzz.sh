@@ -40,6 +40,8 @@ for target in adf gltf; do
     fi
     # Generated inputs go to a working corpus in the build folder, not into the repository.
     work="$build/corpus/$target" artifacts="$build/artifacts/$target"
+    # Only this run's findings count: an earlier run's artifacts were reported (and saved) then.
+    rm -rf "$artifacts"
     mkdir -p "$work" "$artifacts"
     log="$build/fuzz_$target.log"
     set +e

@@ -6,8 +6,6 @@
 # script. The last line is ctest's own summary again, for runners that read it there.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-bash scripts/install-deps.sh
-bash scripts/build.sh
 # The test suite's reference device is lavapipe (software Vulkan). Naming its driver skips
 # probing the others; set VKADF_TEST_ANY_DEVICE=1 to test on the system's default device.
 lvp=/usr/share/vulkan/icd.d/lvp_icd.x86_64.json
@@ -24,6 +22,15 @@ stage() {
     echo "==== test.sh: stage $name: $status in $((SECONDS - t0)) s ===="
 }
 
+summary() {
+    echo "==== test.sh: ${#results[@]} stage(s), $failed failed, total $SECONDS s ===="
+    for r in "${results[@]}"; do echo "  $r"; done
+}
+
+# Without packages or a build nothing else can run: stop there.
+stage install bash scripts/install-deps.sh
+((failed == 0)) && stage build bash scripts/build.sh
+if ((failed)); then summary; exit 1; fi
 ctest_log=build/ctest.log
 stage ctest bash -c "cd build && ctest --output-on-failure -j$(nproc) --timeout 900 2>&1 | tee ctest.log; exit \${PIPESTATUS[0]}"
 if [ "${VKADF_QUICK:-0}" != 1 ]; then
@@ -33,7 +40,6 @@ else
     echo "==== test.sh: VKADF_QUICK=1: sanitize and fuzz stages skipped ===="
 fi
 
-echo "==== test.sh: ${#results[@]} stage(s), $failed failed, total $SECONDS s ===="
-for r in "${results[@]}"; do echo "  $r"; done
+summary
 grep -E '^[0-9]+% tests passed' "$ctest_log" | tail -1 || echo "ctest printed no summary"
 exit $((failed > 0))

@@ -42,7 +42,8 @@ failed=0
 for exe in "${runs[@]}"; do
     log="$build/$exe.tsan.log"
     t0=$(date +%s) status=ok
-    "$build/tests/$exe" >"$log" 2>&1 || { status=FAILED; failed=$((failed + 1)); }
+    # The speed test's thresholds are for uninstrumented code (TSan is 5-15x slower).
+    "$build/tests/$exe" --gtest_filter='-DistanceSpeed.*' >"$log" 2>&1 || { status=FAILED; failed=$((failed + 1)); }
     reports=$(grep -c 'WARNING: ThreadSanitizer' "$log")
     echo "tsan.sh: $exe $status in $(($(date +%s) - t0)) s, ThreadSanitizer reports: $reports (log $log)"
     grep -A12 -m1 'WARNING: ThreadSanitizer' "$log" | sed 's/^/  /'

@@ -224,7 +224,8 @@ int interrupt_repeatedly(const std::vector<std::string>& arguments, const std::s
     const Run reference = run_cli(arguments, dir, 0, /*no_signal=*/true);
     EXPECT_TRUE(WIFEXITED(reference.status) && WEXITSTATUS(reference.status) == 0)
         << "the uninterrupted command failed; status " << reference.status;
-    EXPECT_TRUE(reference.saw_temporary) << "the outputs were never written under a temporary";
+    // (Whether the polling saw its temporary depends on the load: a 0.3 MB .adf is written in
+    // about a millisecond. The render test checks that some runs were caught mid-write.)
     // The complete outputs, kept in a subdirectory for comparison and for "previous" files.
     const std::string kept = dir + "/complete";
     fs::create_directories(kept);

@@ -72,8 +72,11 @@ extern "C" void unlink_temporaries_and_reraise(int signal_number) {
 std::string temporary_path_for(const std::string& path) {
     static std::atomic<unsigned> counter{0};
     const std::filesystem::path target(path);
-    const std::string name = "." + target.stem().string() + ".tmp" + std::to_string(getpid()) +
-                             "-" + std::to_string(counter++) + target.extension().string();
+    // Appended piece by piece: `"." + std::string` trips a GCC 12 -Wrestrict false positive.
+    std::string name = ".";
+    name += target.stem().string();
+    name += ".tmp" + std::to_string(getpid()) + "-" + std::to_string(counter++);
+    name += target.extension().string();
     return (target.parent_path() / name).string();
 }
 
