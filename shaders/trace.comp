@@ -8,7 +8,17 @@
 #include "reconstruct.glsl"
 #include "shading.glsl"
 
-layout(local_size_x = TRACE_WORKGROUP_X, local_size_y = TRACE_WORKGROUP_Y) in;
+// One workgroup per 8x8 tile, as 64 invocations in Morton order: lavapipe's SIMD groups are 8
+// consecutive invocations, which then cover a compact 4x2 block of pixels (rays that walk
+// the same cells) instead of a thin 8x1 row.
+layout(local_size_x = TRACE_WORKGROUP_X * TRACE_WORKGROUP_Y) in;
+
+uvec2 tile_pixel() {
+    uint i = gl_LocalInvocationIndex;
+    uvec2 inside = uvec2((i & 1u) | ((i >> 1u) & 2u) | ((i >> 2u) & 4u),
+                         ((i >> 1u) & 1u) | ((i >> 2u) & 2u) | ((i >> 3u) & 4u));
+    return gl_WorkGroupID.xy * uvec2(TRACE_WORKGROUP_X, TRACE_WORKGROUP_Y) + inside;
+}
 
 layout(push_constant) uniform Push { TraceParams params; };
 
@@ -173,7 +183,7 @@ vec3 rotate(vec4 q, vec3 v) {
 }
 
 void main() {
-    uvec2 pixel = gl_GlobalInvocationID.xy;
+    uvec2 pixel = tile_pixel();
     uint width = params.size.x, height = params.size.y;
     if (pixel.x >= width || pixel.y >= height) return;
 
