@@ -203,3 +203,29 @@ TEST(TraceApi, ShadowsAndOcclusionDarkenWhereTheKnotCoversItself) {
     destroy_gpu_adf(*context, gpu_adf);
     test::expect_validation_clean(*context);
 }
+
+// Vulkan may hand out the same handle values again after a destroy: an offscreen renderer
+// (or a host) must never trace a new upload through a binding made for an old one.
+TEST(TraceApi, ANewUploadIsNeverTracedThroughAStaleBinding) {
+    auto scene = make_scene();
+    ASSERT_TRUE(scene);
+    const Camera camera = orbit(scene->adf);
+    auto first = scene->renderer->render(scene->gpu, camera, TraceOptions{});
+    ASSERT_TRUE(first.ok()) << first.message();
+    for (Mode mode : {Mode::trilinear, Mode::tricubic, Mode::pseudo_tricubic}) {
+        destroy_gpu_adf(*scene->context, scene->gpu);
+        auto mesh = load_gltf(test::sample_mesh());
+        auto oracle = DistanceOracle::create(mesh.value());
+        BuildParams params;
+        params.mode = mode;
+        params.max_level = 5;
+        auto adf = build_adf(*oracle.value(), params);
+        ASSERT_TRUE(adf.ok());
+        auto gpu = upload_adf(*scene->context, adf.value());
+        ASSERT_TRUE(gpu.ok());
+        scene->gpu = gpu.value();
+        auto frame = scene->renderer->render(scene->gpu, camera, TraceOptions{});
+        ASSERT_TRUE(frame.ok()) << to_string(mode) << ": " << frame.message();
+    }
+    test::expect_validation_clean(*scene->context);
+}

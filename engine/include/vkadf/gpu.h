@@ -75,6 +75,8 @@ public:
     // A memory type with the bits in `type_bits` and all of `properties`.
     Result<std::uint32_t> find_memory_type(std::uint32_t type_bits,
                                            VkMemoryPropertyFlags properties) const;
+    // A number never returned before by this context (identifies uploads).
+    std::uint64_t next_upload_id() { return ++upload_counter_; }
 
     struct State;  // validation bookkeeping (internal)
 
@@ -94,6 +96,7 @@ private:
     VkFence fence_ = VK_NULL_HANDLE;
     bool owns_instance_ = false;
     bool owns_device_ = false;
+    std::uint64_t upload_counter_ = 0;
     std::unique_ptr<State> state_;
     friend struct ContextAccess;
 };
@@ -125,6 +128,9 @@ struct GpuAdf {
     GpuBuffer nodes;    // uint32 node words
     GpuBuffer leaves;   // 8 uint32 corner indices per leaf
     GpuImage corners;   // the corner samples (layout.h)
+    // Unique per upload on its context (Vulkan may hand out the same handle values again
+    // after a destroy): what a TraceBinding is checked against.
+    std::uint64_t upload_id = 0;
     VkDeviceSize bytes() const { return nodes.size + leaves.size + corners.bytes; }
 };
 // Validates the ADF (validate(const Adf&)) first: nothing is created for an invalid one.

@@ -78,6 +78,7 @@ struct TraceBinding {
     Mode mode = Mode::pseudo_tricubic;
     std::uint32_t width = 0, height = 0;
     bool has_depth = false, has_normal = false, has_stats = false, has_hw_depth = false;
+    std::uint64_t upload_id = 0;  // the GpuAdf it was made for
 };
 
 class Tracer {

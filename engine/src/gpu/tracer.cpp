@@ -154,6 +154,7 @@ Result<TraceBinding> Tracer::bind(const GpuAdf& adf, const TraceTargets& targets
     }
     vkUpdateDescriptorSets(device, 8, writes, 0, nullptr);
     binding.mode = adf.mode;
+    binding.upload_id = adf.upload_id;
     binding.width = targets.width;
     binding.height = targets.height;
     binding.has_depth = targets.depth != VK_NULL_HANDLE;
@@ -219,7 +220,8 @@ Status Tracer::record(VkCommandBuffer cmd, const TraceBinding& binding, const Gp
 Status Tracer::record(VkCommandBuffer cmd, const TraceBinding& binding, const GpuAdf& adf,
                       const TraceCamera& camera, const TraceOptions& options, const glm::mat4& model) const {
     if (!binding.set) return Error{"the trace binding is empty"};
-    if (binding.mode != adf.mode) return Error{"the trace binding was made for another ADF"};
+    if (binding.mode != adf.mode || binding.upload_id != adf.upload_id)
+        return Error{"the trace binding was made for another ADF (bind again after every upload)"};
     if (Status s = validate(options); !s) return s;
     if ((options.depth && !binding.has_depth) || (options.normal && !binding.has_normal) ||
         (options.stats && !binding.has_stats) || (options.hw_depth && !binding.has_hw_depth))

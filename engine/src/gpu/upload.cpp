@@ -71,6 +71,7 @@ Result<GpuAdf> upload_adf(Context& context, const Adf& full) {
 
     GpuAdf gpu;
     gpu.mode = adf.mode;
+    gpu.upload_id = context.next_upload_id();
     gpu.max_level = adf.max_level;
     gpu.root_min = adf.root_min;
     gpu.root_size = adf.root_size;
@@ -116,6 +117,7 @@ void destroy_gpu_adf(Context& context, GpuAdf& adf) {
     destroy_buffer(context, adf.nodes);
     destroy_buffer(context, adf.leaves);
     destroy_image(context, adf.corners);
+    adf.upload_id = 0;
 }
 
 }  // namespace vkadf

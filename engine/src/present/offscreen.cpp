@@ -15,7 +15,7 @@ struct OffscreenRenderer::Impl {
     GpuImage colour, depth, normal, stats, hw_depth;
     VkQueryPool queries = VK_NULL_HANDLE;
     TraceBinding binding;
-    VkBuffer bound_nodes = VK_NULL_HANDLE;  // the ADF `binding` was made for
+    std::uint64_t bound_upload = 0;  // the upload `binding` was made for
 
     ~Impl() {
         if (!context) return;
@@ -76,13 +76,13 @@ Result<Frame> OffscreenRenderer::render(const GpuAdf& adf, const Camera& camera,
 Result<Frame> OffscreenRenderer::render(const GpuAdf& adf, const TraceCamera& camera, const TraceOptions& options,
                                         FrameTiming* timing, bool read_back, const glm::mat4& model) {
     Impl& r = *impl_;
-    if (r.bound_nodes != adf.nodes.buffer || !r.binding.set) {
+    if (r.bound_upload != adf.upload_id || !r.binding.set) {
         if (r.binding.set) r.tracer->unbind(r.binding);
         auto binding = r.tracer->bind(
             adf, {r.colour.view, r.depth.view, r.normal.view, r.stats.view, r.width, r.height, r.hw_depth.view});
         if (!binding) return binding.error();
         r.binding = binding.value();
-        r.bound_nodes = adf.nodes.buffer;
+        r.bound_upload = adf.upload_id;
     }
 
     Status recorded = success();
