@@ -15,6 +15,8 @@
 #include <glm/gtc/packing.hpp>
 #include <gtest/gtest.h>
 
+#include "counting_allocator.h"
+
 #include "gpu/resources.h"
 #include "../shaders/layout.h"  // tests/ has no include path to the repository root
 #include "support.h"
@@ -27,83 +29,7 @@ namespace {
 using test::expect_validation_clean;
 using test::validated_context;
 
-// ---- A host allocator that counts, and can be told to fail ----------------------------------
-// Lets the tests see that vkadf passes the context's allocator to every create/destroy, that
-// everything it allocated is freed again, that an invalid ADF creates nothing at all, and
-// what happens when an allocation fails half-way.
-struct CountingAllocator {
-    std::mutex mutex;
-    std::unordered_map<void*, std::size_t> live;  // pointer -> size
-    std::size_t calls = 0;                        // allocations (and reallocations) so far
-    long fail_after = -1;                         // >= 0: fail once this many more succeeded
-
-    VkAllocationCallbacks callbacks() {
-        VkAllocationCallbacks cb{};
-        cb.pUserData = this;
-        cb.pfnAllocation = [](void* user, std::size_t size, std::size_t alignment,
-                              VkSystemAllocationScope) -> void* {
-            return static_cast<CountingAllocator*>(user)->allocate(size, alignment);
-        };
-        cb.pfnReallocation = [](void* user, void* original, std::size_t size,
-                                std::size_t alignment, VkSystemAllocationScope) -> void* {
-            auto* self = static_cast<CountingAllocator*>(user);
-            if (original == nullptr) return self->allocate(size, alignment);
-            if (size == 0) {
-                self->release(original);
-                return nullptr;
-            }
-            void* fresh = self->allocate(size, alignment);
-            if (fresh == nullptr) return nullptr;  // the original stays valid
-            std::size_t old_size;
-            {
-                std::lock_guard<std::mutex> lock(self->mutex);
-                old_size = self->live.at(original);
-            }
-            std::memcpy(fresh, original, std::min(old_size, size));
-            self->release(original);
-            return fresh;
-        };
-        cb.pfnFree = [](void* user, void* memory) {
-            if (memory) static_cast<CountingAllocator*>(user)->release(memory);
-        };
-        return cb;
-    }
-
-    void* allocate(std::size_t size, std::size_t alignment) {
-        std::lock_guard<std::mutex> lock(mutex);
-        ++calls;
-        if (fail_after == 0) {
-            fail_after = -1;
-            return nullptr;
-        }
-        if (fail_after > 0) --fail_after;
-        alignment = std::max<std::size_t>(alignment, sizeof(void*));
-        void* memory = std::aligned_alloc(alignment, (size + alignment - 1) / alignment * alignment);
-        if (memory) live[memory] = size;
-        return memory;
-    }
-    void release(void* memory) {
-        std::lock_guard<std::mutex> lock(mutex);
-        live.erase(memory);
-        std::free(memory);
-    }
-    std::size_t live_count() {
-        std::lock_guard<std::mutex> lock(mutex);
-        return live.size();
-    }
-    // The live count once it has come down to `expected`, waiting up to a second for it:
-    // lavapipe's queue thread frees a submission's bookkeeping just after signalling its
-    // fence, so right after a submit_and_wait one allocation may still be on its way out.
-    std::size_t settled_live_count(std::size_t expected) {
-        for (int i = 0; i < 1000 && live_count() > expected; ++i)
-            std::this_thread::sleep_for(std::chrono::milliseconds(1));
-        return live_count();
-    }
-    std::size_t call_count() {
-        std::lock_guard<std::mutex> lock(mutex);
-        return calls;
-    }
-};
+using test::CountingAllocator;
 
 // ---- A tiny hand-made ADF: the root alone, one leaf with 8 corners ---------------------------
 // Values are multiples of 1/8 in [-4, 4): exact in fp16, all different.

@@ -18,6 +18,8 @@
 
 #include <gtest/gtest.h>
 
+#include "counting_allocator.h"
+
 #include "support.h"
 #include "vkadf/adf.h"
 #include "vkadf/camera.h"
@@ -29,75 +31,7 @@
 namespace vkadf {
 namespace {
 
-// Host allocations made through the callbacks: how many are live, and their bytes.
-struct CountingAllocator {
-    std::mutex mutex;
-    std::unordered_map<void*, std::size_t> live;  // pointer -> size
-    std::size_t live_bytes = 0;
-
-    VkAllocationCallbacks callbacks() {
-        VkAllocationCallbacks cb{};
-        cb.pUserData = this;
-        cb.pfnAllocation = [](void* user, std::size_t size, std::size_t alignment,
-                              VkSystemAllocationScope) -> void* {
-            return static_cast<CountingAllocator*>(user)->allocate(size, alignment);
-        };
-        cb.pfnReallocation = [](void* user, void* original, std::size_t size,
-                                std::size_t alignment, VkSystemAllocationScope) -> void* {
-            auto* self = static_cast<CountingAllocator*>(user);
-            if (original == nullptr) return self->allocate(size, alignment);
-            if (size == 0) {
-                self->release(original);
-                return nullptr;
-            }
-            void* fresh = self->allocate(size, alignment);
-            if (fresh == nullptr) return nullptr;  // the original stays valid
-            std::size_t old_size;
-            {
-                std::lock_guard<std::mutex> lock(self->mutex);
-                old_size = self->live.at(original);
-            }
-            std::memcpy(fresh, original, std::min(old_size, size));
-            self->release(original);
-            return fresh;
-        };
-        cb.pfnFree = [](void* user, void* memory) {
-            if (memory) static_cast<CountingAllocator*>(user)->release(memory);
-        };
-        return cb;
-    }
-    void* allocate(std::size_t size, std::size_t alignment) {
-        alignment = std::max<std::size_t>(alignment, sizeof(void*));
-        void* memory = std::aligned_alloc(alignment, (size + alignment - 1) / alignment * alignment);
-        if (!memory) return nullptr;
-        std::lock_guard<std::mutex> lock(mutex);
-        live[memory] = size;
-        live_bytes += size;
-        return memory;
-    }
-    void release(void* memory) {
-        {
-            std::lock_guard<std::mutex> lock(mutex);
-            auto it = live.find(memory);
-            if (it != live.end()) {
-                live_bytes -= it->second;
-                live.erase(it);
-            }
-        }
-        std::free(memory);
-    }
-    std::size_t live_count() {
-        std::lock_guard<std::mutex> lock(mutex);
-        return live.size();
-    }
-    // lavapipe's queue thread frees a submission's bookkeeping just after signalling its
-    // fence: give it up to 100 ms to come down to `expected`.
-    std::size_t settled_live_count(std::size_t expected) {
-        for (int i = 0; i < 100 && live_count() > expected; ++i)
-            std::this_thread::sleep_for(std::chrono::milliseconds(1));
-        return live_count();
-    }
-};
+using test::CountingAllocator;
 
 std::size_t resident_bytes() {
     std::ifstream statm("/proc/self/statm");
