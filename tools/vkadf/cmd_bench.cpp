@@ -25,7 +25,7 @@ double percentile(std::vector<double> v, double q) {
 int cmd_bench(int argc, char** argv) {
     OptionSpec spec;
     spec.with_value = {"--size", "--frames", "--warmup", "--modes", "--camera", "--orbit-sweep", "--json", "--fov",
-                       "--max-steps"};
+                       "--max-steps", "--hit-epsilon"};
     spec.flags = {"--validation", "--effects"};
     add_build_options(spec);
     spec.with_value.erase("--mode");
@@ -47,6 +47,7 @@ int cmd_bench(int argc, char** argv) {
                     "  --orbit-sweep N     N views evenly around the model instead of one camera\n"
                     "  --fov DEG           (default 40)\n"
                     "  --max-steps N       sphere-tracing steps per ray (default 256)\n"
+                    "  --hit-epsilon E     surface threshold, relative to the root side (default 2e-5)\n"
                     "  --effects           also time each input with soft shadows and ambient occlusion\n"
                     "  --json OUT.json     also write the results as JSON\n"
                     "build options, when IN is a mesh (--mode is replaced by --modes):\n%s",
@@ -73,6 +74,8 @@ int cmd_bench(int argc, char** argv) {
     }
     auto max_steps = parse_int(args.get("--max-steps", "256"), "--max-steps", 1, 65535);
     if (!max_steps) return fail(max_steps.message());
+    auto hit_epsilon = parse_double(args.get("--hit-epsilon", std::to_string(TraceOptions{}.hit_epsilon)), "--hit-epsilon");
+    if (!hit_epsilon) return fail(hit_epsilon.message());
     double fov = 40.0;
     if (args.values.count("--fov")) {
         auto f = parse_double(args.get("--fov"), "--fov");
@@ -146,6 +149,7 @@ int cmd_bench(int argc, char** argv) {
             TraceOptions options;
             options.stats = true;
             options.max_steps = std::uint32_t(max_steps.value());
+            options.hit_epsilon = float(hit_epsilon.value());
             options.soft_shadows = input.effects;
             options.ambient_occlusion = input.effects;
             // Statistics from one read-back frame; timings from frames that only render.

@@ -31,7 +31,8 @@ Status write_outputs(const Args& args, const Frame& frame) {
 
 int cmd_render(int argc, char** argv) {
     OptionSpec spec;
-    spec.with_value = {"-o", "--depth", "--normal", "--camera", "--fov", "--size", "--view", "--max-steps"};
+    spec.with_value = {"-o", "--depth", "--normal", "--camera", "--fov", "--size", "--view", "--max-steps",
+                       "--hit-epsilon"};
     spec.flags = {"--exact", "--validation", "--json", "--quiet", "--shadows", "--ao"};
     add_build_options(spec);
     auto parsed = parse_args(argc, argv, 2, spec, "render");
@@ -53,6 +54,7 @@ int cmd_render(int argc, char** argv) {
                     "  --view V             shaded (default), normals, level (octree level heat map),\n"
                     "                       steps (sphere-tracing steps heat map)\n"
                     "  --max-steps N        sphere-tracing steps per ray (default 256)\n"
+                    "  --hit-epsilon E      surface threshold, relative to the root side (default 2e-5)\n"
                     "  --shadows            soft shadows of the key light, traced through the ADF\n"
                     "  --ao                 ambient occlusion from the ADF's distances\n"
                     "  --exact              exact ray casting of the mesh (needs a mesh)\n"
@@ -90,6 +92,12 @@ int cmd_render(int argc, char** argv) {
         if (!m) return fail(m.message());
         options.max_steps = std::uint32_t(m.value());
     }
+    if (args.values.count("--hit-epsilon")) {
+        auto e = parse_double(args.get("--hit-epsilon"), "--hit-epsilon");
+        if (!e) return fail(e.message());
+        options.hit_epsilon = float(e.value());
+    }
+    if (Status s = validate(options); !s) return fail(s.message());
     options.stats = true;
     options.soft_shadows = args.has("--shadows");
     options.ambient_occlusion = args.has("--ao");
