@@ -119,6 +119,7 @@ public:
             std::vector<std::uint32_t> corners(cells.size() * 8);
             for (std::size_t i = 0; i < cells.size(); ++i)
                 for (int c = 0; c < 8; ++c) corners[8 * i + c] = corner_index(keys[9 * i + c], level);
+            fill_mixed_partials(level);
 
             // 2. Which cells may hold the surface, and which need their error tested.
             const float h = float(side * grid_scale_);  // root units
@@ -239,10 +240,27 @@ private:
             for (int a = 0; a < 3; ++a) adf_.corner_values.push_back(to_fp16(e.gradient[a]));
         }
         if (adf_.mode == Mode::tricubic) {
-            const MixedPartials m = mixed_partials(world(key), level);
-            for (float v : {m.fxy, m.fxz, m.fyz, m.fxyz}) adf_.corner_values.push_back(to_fp16(v));
+            // Filled in parallel for the whole level by fill_mixed_partials().
+            adf_.corner_values.insert(adf_.corner_values.end(), 4, 0.0f);
+            pending_partials_.push_back({it->second, key});
         }
         return it->second;
+    }
+
+    // Tricubic: the mixed partials of the corners created at this level, on all threads.
+    void fill_mixed_partials(int level) {
+        parallel_for(pending_partials_.size(), 64, [&](std::size_t begin, std::size_t end) {
+            for (std::size_t i = begin; i < end; ++i) {
+                const MixedPartials m = mixed_partials(world(pending_partials_[i].key), level);
+                float* v = &adf_.corner_values[std::size_t(pending_partials_[i].corner) * 8 + 4];
+                v[0] = to_fp16(m.fxy);
+                v[1] = to_fp16(m.fxz);
+                v[2] = to_fp16(m.fyz);
+                v[3] = to_fp16(m.fxyz);
+            }
+        });
+        queries_ += 10 * pending_partials_.size();
+        pending_partials_.clear();
     }
 
     struct MixedPartials {
@@ -251,7 +269,7 @@ private:
     // Tricubic's mixed partials by central differences of the exact gradient, with a step of a
     // quarter of the side of the first (coarsest) cell that uses the corner: a tiny step
     // straddles gradient kinks and gives huge values in cells never tested (DESIGN.md).
-    MixedPartials mixed_partials(const glm::dvec3& p, int level) {
+    MixedPartials mixed_partials(const glm::dvec3& p, int level) const {
         const double delta = 0.25 * adf_.root_size / double(1 << level);
         std::vector<glm::dvec3> points;
         for (int a = 0; a < 3; ++a)
@@ -264,7 +282,6 @@ private:
             for (int sz : {1, -1}) points.push_back(p + glm::dvec3(0.0, sy * delta, sz * delta));
         std::vector<DistanceSample> g(points.size());
         for (std::size_t i = 0; i < points.size(); ++i) g[i] = oracle_.query(points[i]);
-        queries_ += points.size();
         // g[0], g[1]: +-x; g[2], g[3]: +-y; g[4], g[5]: +-z; g[6..9]: (+y+z, +y-z, -y+z, -y-z)
         const double inv = 1.0 / (2.0 * delta);
         const double fxy = 0.5 * ((g[2].gradient.x - g[3].gradient.x) + (g[0].gradient.y - g[1].gradient.y)) * inv;
@@ -317,6 +334,11 @@ private:
     std::size_t queries_ = 0;
     std::unordered_map<Key, Exact> cache_;
     std::unordered_map<Key, std::uint32_t> corners_;
+    struct PendingCorner {
+        std::uint32_t corner;
+        Key key;
+    };
+    std::vector<PendingCorner> pending_partials_;
 };
 
 }  // namespace
