@@ -48,7 +48,9 @@ double sphere_normal_error_degrees(const Adf& adf, glm::dvec3 centre, double rad
 }  // namespace
 
 TEST(Build, RejectsAbsurdParameters) {
-    test::SphereOracle sphere(glm::dvec3(0.0), 0.4);
+    const auto sphere_oracle = test::sphere_oracle(glm::dvec3(0.0), 0.4);
+    ASSERT_TRUE(sphere_oracle);
+    const DistanceOracle& sphere = *sphere_oracle;
     for (auto [level, error] : std::vector<std::pair<int, double>>{{30, 1e-3}, {0, 1e-3}, {-1, 1e-3}, {8, 0.0},
                                                                    {8, -1e-3}, {8, NAN}, {8, INFINITY}, {8, 2.0}}) {
         BuildParams params;
@@ -61,7 +63,9 @@ TEST(Build, RejectsAbsurdParameters) {
 }
 
 TEST(Build, StopsAtTheMemoryBudgetWithAClearError) {
-    test::SphereOracle sphere(glm::dvec3(0.0), 0.4);
+    const auto sphere_oracle = test::sphere_oracle(glm::dvec3(0.0), 0.4);
+    ASSERT_TRUE(sphere_oracle);
+    const DistanceOracle& sphere = *sphere_oracle;
     BuildParams params;
     params.max_level = 12;
     params.max_error = 1e-6;
@@ -73,7 +77,9 @@ TEST(Build, StopsAtTheMemoryBudgetWithAClearError) {
 }
 
 TEST(Build, ErrorBoundHoldsAtTheTestPointsOfEveryTestedLeaf) {
-    test::SphereOracle sphere(glm::dvec3(0.1, -0.2, 0.3), 0.4);
+    const auto sphere_oracle = test::sphere_oracle(glm::dvec3(0.1, -0.2, 0.3), 0.4);
+    ASSERT_TRUE(sphere_oracle);
+    const DistanceOracle& sphere = *sphere_oracle;
     for (Mode mode : {Mode::trilinear, Mode::pseudo_tricubic, Mode::tricubic}) {
         const double max_error = 1e-3;
         const Adf adf = build(sphere, mode, 6, max_error);
@@ -115,7 +121,9 @@ TEST(Build, ErrorBoundHoldsAtTheTestPointsOfEveryTestedLeaf) {
 }
 
 TEST(Build, CornersAreSharedBetweenLeaves) {
-    test::SphereOracle sphere(glm::dvec3(0.0), 0.4);
+    const auto sphere_oracle = test::sphere_oracle(glm::dvec3(0.0), 0.4);
+    ASSERT_TRUE(sphere_oracle);
+    const DistanceOracle& sphere = *sphere_oracle;
     BuildStats stats;
     const Adf adf = build(sphere, Mode::pseudo_tricubic, 7, 1e-4, true, &stats);
     const double per_leaf = double(adf.corner_count()) / double(adf.leaf_count());
@@ -126,7 +134,9 @@ TEST(Build, CornersAreSharedBetweenLeaves) {
 }
 
 TEST(Build, FullAdfBoundsTheErrorEverywhere) {
-    test::SphereOracle sphere(glm::dvec3(0.0), 0.4);
+    const auto sphere_oracle = test::sphere_oracle(glm::dvec3(0.0), 0.4);
+    ASSERT_TRUE(sphere_oracle);
+    const DistanceOracle& sphere = *sphere_oracle;
     const Adf adf = build(sphere, Mode::pseudo_tricubic, 6, 2e-3, false);
     std::mt19937 rng(5);
     std::uniform_real_distribution<double> u(0.0, 1.0);
@@ -141,7 +151,9 @@ TEST(Build, FullAdfBoundsTheErrorEverywhere) {
 
 // Figure 6.4's measurement: a sphere (radius 0.4 of a unit root) at uniform level 4.
 TEST(Build, PseudoTricubicSphereNormalsAreFiftyTimesBetterThanTrilinear) {
-    test::SphereOracle sphere(glm::dvec3(0.0), 0.4 / 1.02 * 1.02);
+    const auto sphere_oracle = test::sphere_oracle(glm::dvec3(0.0), 0.4);
+    ASSERT_TRUE(sphere_oracle);
+    const DistanceOracle& sphere = *sphere_oracle;
     // max_error tiny: every cell near the surface is split down to the level: uniform level.
     const Adf tri = build(sphere, Mode::trilinear, 4, 1e-9);
     const Adf pseudo = build(sphere, Mode::pseudo_tricubic, 4, 1e-9);
@@ -170,7 +182,9 @@ TEST(Build, BunnyPseudoTricubicNeedsLessThanHalfTheCells) {
 }
 
 TEST(Build, TheGpuCopyKeepsOnlySurfaceLeavesAndTheirCorners) {
-    test::SphereOracle sphere(glm::dvec3(0.0), 0.4);
+    const auto sphere_oracle = test::sphere_oracle(glm::dvec3(0.0), 0.4);
+    ASSERT_TRUE(sphere_oracle);
+    const DistanceOracle& sphere = *sphere_oracle;
     BuildStats stats;
     const Adf adf = build(sphere, Mode::pseudo_tricubic, 6, 1e-3, true, &stats);
     const Adf gpu = compact_for_gpu(adf);

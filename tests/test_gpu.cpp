@@ -6,7 +6,6 @@
 
 #include <gtest/gtest.h>
 
-#include "analytic.h"
 #include "format/octree.h"
 #include "gpu/probe.h"
 #include "shaders/layout.h"
