@@ -11,6 +11,7 @@ add_library(vkadf STATIC
   src/format/modes.cpp
   src/format/reconstruct.cpp
   src/format/octree.cpp
+  src/format/gpu_layout.cpp
   src/format/adf_file.cpp
   src/gpu/context.cpp
   src/gpu/resources.cpp

@@ -1,24 +1,31 @@
-// The ADF as the shaders see it: bindings, octree descent and cell loading. Mirrors
-// engine/src/format/octree.cpp (find_leaf) and reconstruct.cpp (cell_samples).
+// The ADF as the shaders see it: bindings, octree descent and cell loading (layout.h: "The
+// octree on the GPU" and "Corner samples"). Mirrors engine/src/format/gpu_layout.cpp, whose
+// C++ descent and corner lookup the tests hold against the reference octree.
 #ifndef VKADF_ADF_GLSL
 #define VKADF_ADF_GLSL
 
 #include "layout.h"
 
 layout(constant_id = 0) const uint MODE = MODE_PSEUDO_TRICUBIC;
+layout(constant_id = 1) const uint GRADIENTS = GRADIENTS_OCT16;
+// uints per slot of the value and gradient (trilinear: half a uint, handled apart).
+const uint VALUE_WORDS = GRADIENTS == GRADIENTS_FP16 ? 2u : 1u;
+const uint SLOT_WORDS = MODE == MODE_TRICUBIC ? VALUE_WORDS + 2u : VALUE_WORDS;
 
-layout(std430, set = 0, binding = BINDING_NODES) readonly buffer Nodes { uint nodes[]; };
-layout(std430, set = 0, binding = BINDING_LEAVES) readonly buffer Leaves { uint leaf_corners[]; };
-layout(set = 0, binding = BINDING_CORNERS) uniform sampler3D corner_image;
+layout(std430, set = 0, binding = BINDING_NODES) readonly buffer Nodes {
+    AdfHeader header;
+    uvec2 nodes[];
+};
+layout(std430, set = 0, binding = BINDING_BUCKETS) readonly buffer Buckets { uint bucket_seeds[]; };
+layout(std430, set = 0, binding = BINDING_CORNERS) readonly buffer Corners { uint corner_slots[]; };
 
 struct Leaf {
-    uint node;
-    uint type;       // NODE_LEAF_SURFACE or NODE_LEAF_EMPTY
-    uint leaf;
+    uint type;       // KIND_SURFACE or KIND_EMPTY
     uint level;
     float size;      // cell side, root units
     float scale;     // 1 / size (a power of two)
-    vec3 origin;     // cell_min * scale: the cell's integer position at its level
+    uvec3 cell;      // the cell's integer position at its level
+    vec3 origin;     // the same as floats: cell_min * scale
 };
 
 // Local coordinates in the cell of a point in root units (as LeafLookup::uvw in C++).
@@ -27,34 +34,38 @@ vec3 cell_uvw(Leaf leaf, vec3 local) {
 }
 
 // `local`: the point in root units. The same integer walk as find_leaf() in C++; the loop is
-// bounded by MAX_LEVEL whatever the data (and the loader rejects deeper trees anyway).
+// bounded by MAX_LEVEL whatever the data. Every child index is in range: the encoder builds
+// the nodes from a validated octree and checks them before upload.
 Leaf find_leaf(vec3 local) {
     local = clamp(local, vec3(0.0), vec3(1.0));
     const uint full = 1u << MAX_LEVEL;
     uvec3 q = min(uvec3(local * float(full)), uvec3(full - 1u));
-    uint index = 0u;
-    uint word = nodes[0];
+    uint kind = header.tree.x;
+    uint node = 0u;
     uint level = 0u;
-    for (; level < MAX_LEVEL && (word >> NODE_TYPE_SHIFT) == NODE_INTERNAL; ++level) {
+    for (; level < MAX_LEVEL && kind == KIND_INTERNAL; ++level) {
         uint shift = MAX_LEVEL - 1u - level;
         uint child = ((q.x >> shift) & 1u) | (((q.y >> shift) & 1u) << 1) | (((q.z >> shift) & 1u) << 2);
-        index = (word & NODE_PAYLOAD_MASK) + child;
-        word = nodes[index];
+        uvec2 n = nodes[node];
+        kind = (n.x >> (2u * child)) & 3u;
+        node = n.y + bitCount(n.x & KIND_INTERNAL_BITS & ((1u << (2u * child)) - 1u));
     }
     float scale = float(1u << level);
     Leaf r;
-    r.node = index;
-    r.type = word >> NODE_TYPE_SHIFT;
-    r.leaf = word & NODE_PAYLOAD_MASK;
+    r.type = kind;
     r.level = level;
     r.size = 1.0 / scale;
     r.scale = scale;
-    r.origin = vec3(q >> (MAX_LEVEL - level));
+    r.cell = q >> (MAX_LEVEL - level);
+    r.origin = vec3(r.cell);
     return r;
 }
 
-ivec3 texel_coord(uint t) {
-    return ivec3(t % IMAGE_WIDTH, (t / IMAGE_WIDTH) % IMAGE_HEIGHT, t / (IMAGE_WIDTH * IMAGE_HEIGHT));
+// The slot of the corner at grid position p (layout.h: "Corner samples").
+uint corner_slot(uvec3 p) {
+    uint bucket = reduce_range(corner_hash(p.x, p.y, p.z, 0u), header.hash.x);
+    uint seed = (bucket_seeds[bucket >> 1u] >> (16u * (bucket & 1u))) & 0xFFFFu;
+    return reduce_range(corner_hash(p.x, p.y, p.z, seed + 1u), header.hash.y);
 }
 
 // Corner c = i + 2j + 4k: v = (f, fx, fy, fz), m = (fxy, fxz, fyz, fxyz) (tricubic only).
@@ -63,33 +74,51 @@ struct Cell {
     vec4 m[8];
 };
 
-vec4 corner_texel(uint s, uint k) {
-    return texelFetch(corner_image, texel_coord(MODE == MODE_TRICUBIC ? 2u * s + k : s), 0);
+vec4 corner_value(uint slot) {
+    if (MODE == MODE_TRILINEAR)
+        return vec4(unpackHalf2x16(corner_slots[slot >> 1u] >> (16u * (slot & 1u))).x, 0.0, 0.0, 0.0);
+    uint at = SLOT_WORDS * slot;
+    uint word = corner_slots[at];
+    if (GRADIENTS == GRADIENTS_FP16) return vec4(unpackHalf2x16(word), unpackHalf2x16(corner_slots[at + 1u]));
+    return vec4(unpackHalf2x16(word).x, decode_octahedral(unpackSnorm4x8(word).zw));
 }
 
-// Written out corner by corner (no loop): see the note on reconstruct().
-Cell load_cell(uint leaf) {
+vec4 corner_partials(uint slot) {
+    uint at = SLOT_WORDS * slot + VALUE_WORDS;
+    return vec4(unpackHalf2x16(corner_slots[at]), unpackHalf2x16(corner_slots[at + 1u]));
+}
+
+// The leaf's 8 corners, each found by its position. Written out corner by corner (no loop):
+// see the note on reconstruct().
+Cell load_cell(Leaf leaf) {
     Cell cell;
-    uint base = leaf * CORNERS_PER_LEAF;
-    uvec4 s0 = uvec4(leaf_corners[base + 0u], leaf_corners[base + 1u], leaf_corners[base + 2u], leaf_corners[base + 3u]);
-    uvec4 s1 = uvec4(leaf_corners[base + 4u], leaf_corners[base + 5u], leaf_corners[base + 6u], leaf_corners[base + 7u]);
-    cell.v[0] = corner_texel(s0.x, 0u);
-    cell.v[1] = corner_texel(s0.y, 0u);
-    cell.v[2] = corner_texel(s0.z, 0u);
-    cell.v[3] = corner_texel(s0.w, 0u);
-    cell.v[4] = corner_texel(s1.x, 0u);
-    cell.v[5] = corner_texel(s1.y, 0u);
-    cell.v[6] = corner_texel(s1.z, 0u);
-    cell.v[7] = corner_texel(s1.w, 0u);
+    uint shift = MAX_LEVEL - leaf.level;
+    uvec3 p0 = leaf.cell << shift, p1 = (leaf.cell + 1u) << shift;
+    uint s0 = corner_slot(uvec3(p0.x, p0.y, p0.z));
+    uint s1 = corner_slot(uvec3(p1.x, p0.y, p0.z));
+    uint s2 = corner_slot(uvec3(p0.x, p1.y, p0.z));
+    uint s3 = corner_slot(uvec3(p1.x, p1.y, p0.z));
+    uint s4 = corner_slot(uvec3(p0.x, p0.y, p1.z));
+    uint s5 = corner_slot(uvec3(p1.x, p0.y, p1.z));
+    uint s6 = corner_slot(uvec3(p0.x, p1.y, p1.z));
+    uint s7 = corner_slot(uvec3(p1.x, p1.y, p1.z));
+    cell.v[0] = corner_value(s0);
+    cell.v[1] = corner_value(s1);
+    cell.v[2] = corner_value(s2);
+    cell.v[3] = corner_value(s3);
+    cell.v[4] = corner_value(s4);
+    cell.v[5] = corner_value(s5);
+    cell.v[6] = corner_value(s6);
+    cell.v[7] = corner_value(s7);
     if (MODE == MODE_TRICUBIC) {
-        cell.m[0] = corner_texel(s0.x, 1u);
-        cell.m[1] = corner_texel(s0.y, 1u);
-        cell.m[2] = corner_texel(s0.z, 1u);
-        cell.m[3] = corner_texel(s0.w, 1u);
-        cell.m[4] = corner_texel(s1.x, 1u);
-        cell.m[5] = corner_texel(s1.y, 1u);
-        cell.m[6] = corner_texel(s1.z, 1u);
-        cell.m[7] = corner_texel(s1.w, 1u);
+        cell.m[0] = corner_partials(s0);
+        cell.m[1] = corner_partials(s1);
+        cell.m[2] = corner_partials(s2);
+        cell.m[3] = corner_partials(s3);
+        cell.m[4] = corner_partials(s4);
+        cell.m[5] = corner_partials(s5);
+        cell.m[6] = corner_partials(s6);
+        cell.m[7] = corner_partials(s7);
     } else {
         cell.m[0] = cell.m[1] = cell.m[2] = cell.m[3] = cell.m[4] = cell.m[5] = cell.m[6] = cell.m[7] = vec4(0.0);
     }

@@ -1,5 +1,5 @@
 // The one definition of everything the CPU and the GPU must agree on: node encoding,
-// corner-sample layout in the 3D image, push constants of the tracer and the probe.
+// the octree and corner hash as the GPU holds them, push constants of the tracer and the probe.
 // Included by C++ (engine/src/...) and by GLSL (shaders/*.comp). Keep it plain: only
 // constants and structs built from 4-component vectors and scalars, so that std430 /
 // push-constant layout and C++ layout match without padding rules.
@@ -12,7 +12,13 @@
 namespace vkadf::layout {
 using uint = std::uint32_t;
 using vec4 = glm::vec4;
+using vec3 = glm::vec3;
 using uvec4 = glm::uvec4;
+using glm::abs;
+using glm::max;
+using vec2 = glm::vec2;
+using glm::dot;
+using glm::inversesqrt;
 #define VKADF_CONST inline constexpr uint
 #define VKADF_CONSTF inline constexpr float
 #else
@@ -41,22 +47,100 @@ VKADF_CONST NODE_LEAF_EMPTY = 2u;    // payload: leaf index; the exact surface i
 VKADF_CONST MAX_LEVEL = 12u;         // deepest level a file may hold (root is level 0)
 
 // Each leaf has CORNERS_PER_LEAF uint32 indices of corner samples (corner c = i + 2j + 4k).
+// That is the octree of .adf files and of the C++ reference; the GPU holds it as below.
 VKADF_CONST CORNERS_PER_LEAF = 8u;
 
-// ---- Corner samples in the 3D image ---------------------------------------------------------
-// Corner sample s occupies TEXELS_PER_CORNER[mode] consecutive texels starting at texel
-// t = s * texels_per_corner; texel t lives at
-//     (t % IMAGE_WIDTH, (t / IMAGE_WIDTH) % IMAGE_HEIGHT, t / (IMAGE_WIDTH * IMAGE_HEIGHT)).
-// trilinear: R16F (f); pseudo-tricubic and trilinear-normals: RGBA16F (f, fx, fy, fz); tricubic: 2 RGBA16F texels
-// (f, fx, fy, fz) then (fxy, fxz, fyz, fxyz). Gradients are world-space derivatives.
-VKADF_CONST IMAGE_WIDTH = 256u;
-VKADF_CONST IMAGE_HEIGHT = 256u;
-VKADF_CONST IMAGE_MAX_DEPTH = 4096u;
+// ---- The octree on the GPU ------------------------------------------------------------------
+// The node buffer is an AdfHeader followed by the internal nodes only, as uvec2, breadth-first
+// (internal node 0 is the root when the root is internal). Leaves take no memory of their own:
+// each internal node holds the kinds of its 8 children, and a surface leaf's corner samples
+// are found from the leaf's position (the corner hash below).
+//     node.x: kind of child c in bits 2c..2c+1 (KIND_*)
+//     node.y: index of its first internal child; its internal children are consecutive, in
+//             child order, so child c is node.y + (internal children before c).
+VKADF_CONST KIND_EMPTY = 0u;     // leaf the exact surface provably misses: crossed whole
+VKADF_CONST KIND_SURFACE = 1u;   // leaf with corner samples
+VKADF_CONST KIND_INTERNAL = 2u;
+VKADF_CONST KIND_INTERNAL_BITS = 0xAAAAu;  // the high bit of every child's kind
+
+struct AdfHeader {
+    uvec4 tree;  // x: kind of the root, y: number of internal nodes, z: max level, w: mode
+    uvec4 hash;  // x: bucket count, y: slot count, z: gradient format (GRADIENTS_*), w: 0
+};
+
+// ---- Corner samples: a perfect hash of corner positions -------------------------------------
+// A corner is named by its position p on the grid of level MAX_LEVEL (0 <= p <= 2^MAX_LEVEL on
+// each axis): a leaf of level L at integer cell position o has corner c = i + 2j + 4k at
+// p = (o + (i, j, k)) << (MAX_LEVEL - L). Its slot in the corner buffer is
+//     bucket = reduce_range(corner_hash(p, 0), bucket count)
+//     seed   = bits 16 (bucket & 1) .. +15 of word bucket / 2 of the bucket buffer
+//     slot   = reduce_range(corner_hash(p, seed + 1), slot count)
+// The encoder (engine/src/format/gpu_layout.cpp) picks each bucket's seed so that no two
+// corners share a slot (hash and displace). Only corners of surface leaves are stored, and
+// the tracer never asks for any other. A slot holds, per mode and gradient format:
+//     trilinear:        fp16 f; two slots per uint (slot s in half s & 1)
+//     pseudo-tricubic, trilinear-normals:
+//         oct16:        one uint: fp16 f | octahedral unit gradient << 16 (two signed bytes,
+//                       u then v, decoded by decode_octahedral)
+//         fp16:         two uints: fp16 pairs (f, fx), (fy, fz)
+//     tricubic:         as pseudo-tricubic, then two uints of fp16 pairs (fxy, fxz), (fyz, fxyz)
+// oct16 gradients are unit vectors (the field is a distance). The builder tests its error with
+// the values decoded exactly as here.
+VKADF_CONST GRADIENTS_OCT16 = 0u;
+VKADF_CONST GRADIENTS_FP16 = 1u;
+VKADF_CONSTF OCT_STEPS = 127.0f;  // codes -127..127 per axis: 0 is exact, so are axis normals
+VKADF_CONST MAX_CORNERS = 1u << 28;  // corner samples one ADF may hold (a file, the GPU)
+
+#ifdef __cplusplus
+#define VKADF_FN inline
+#else
+#define VKADF_FN
+#endif
+
+// lowbias32 (Chris Wellons' hash-prospector): a bijection on 32 bits with low bias.
+VKADF_FN uint hash_mix(uint x) {
+    x ^= x >> 16u;
+    x *= 0x7feb352du;
+    x ^= x >> 15u;
+    x *= 0x846ca68bu;
+    x ^= x >> 16u;
+    return x;
+}
+
+// Hash of a corner position (each coordinate < 2^13) with a salt: one mix of the low 32 bits
+// of the position, then the high 7 bits added outside the mix. For a fixed salt two corners
+// can only share a hash by chance (the mix is a bijection), so a bucket whose keys collide
+// under one seed is separated by another.
+VKADF_FN uint corner_hash(uint x, uint y, uint z, uint salt) {
+    uint a = x | (y << 13u) | (z << 26u);
+    return hash_mix(a ^ (salt * 0x9E3779B9u)) ^ ((z >> 6u) * 0x85EBCA6Bu);
+}
+
+// floor(h * n / 2^32): a value in 0..n-1 without a division (Lemire's range reduction).
+VKADF_FN uint reduce_range(uint h, uint n) {
+#ifdef __cplusplus
+    return uint((std::uint64_t(h) * n) >> 32);
+#else
+    uint high, low;
+    umulExtended(h, n, high, low);
+    return high;
+#endif
+}
+
+// The unit vector of octahedral coordinates e in [-1, 1]^2. A stored code is two signed bytes
+// (-127..127 each), e = byte / OCT_STEPS: GLSL's unpackSnorm4x8, unpack_octahedral() in C++.
+VKADF_FN vec3 decode_octahedral(vec2 e) {
+    vec3 n = vec3(e.x, e.y, 1.0f - abs(e.x) - abs(e.y));
+    float t = max(-n.z, 0.0f);
+    n.x += n.x >= 0.0f ? -t : t;
+    n.y += n.y >= 0.0f ? -t : t;
+    return n * inversesqrt(dot(n, n));
+}
 
 // ---- Descriptor bindings (set 0) --------------------------------------------------------------
-VKADF_CONST BINDING_NODES = 0u;    // storage buffer: uint node words
-VKADF_CONST BINDING_LEAVES = 1u;   // storage buffer: uint corner indices, 8 per leaf
-VKADF_CONST BINDING_CORNERS = 2u;  // combined image sampler (3D, nearest): corner texels
+VKADF_CONST BINDING_NODES = 0u;    // storage buffer: AdfHeader, then uvec2 internal nodes
+VKADF_CONST BINDING_BUCKETS = 1u;  // storage buffer: uint, two 16-bit corner-hash seeds each
+VKADF_CONST BINDING_CORNERS = 2u;  // storage buffer: uint, the corner slots
 VKADF_CONST BINDING_COLOUR = 3u;   // trace: storage image rgba8, the shaded colour
 VKADF_CONST BINDING_DEPTH = 4u;    // trace: storage image r32f, t along the unit ray (world)
 VKADF_CONST BINDING_NORMAL = 5u;   // trace: storage image rgba32f, unit normal (world), w = hit
@@ -64,10 +148,14 @@ VKADF_CONST BINDING_STATS = 6u;    // trace: storage image r32ui, steps | cells 
 VKADF_CONST BINDING_HW_DEPTH = 7u; // trace: storage image r32f, clip z / clip w of the hit
 VKADF_CONST BINDING_PROBE_POINTS = 3u;   // probe: storage buffer vec4 (world xyz)
 VKADF_CONST BINDING_PROBE_RESULTS = 4u;  // probe: storage buffer vec4 (distance, gradient)
-VKADF_CONST BINDING_PROBE_NODES = 5u;    // probe: storage buffer uint (leaf node index)
+VKADF_CONST BINDING_PROBE_CELLS = 5u;    // probe: storage buffer uvec4 (leaf level, cell position)
 
-// Specialization constant 0 of every pipeline: the reconstruction mode (MODE_*).
+// Specialization constants of every pipeline: the reconstruction mode (MODE_*) and the
+// gradient format (GRADIENTS_*). Pipeline i of a shader has mode i % MODE_COUNT and gradient
+// format i / MODE_COUNT.
 VKADF_CONST SPEC_MODE = 0u;
+VKADF_CONST SPEC_GRADIENTS = 1u;
+VKADF_CONST PIPELINE_VARIANTS = 2u * MODE_COUNT;
 
 // ---- Tracer ---------------------------------------------------------------------------------
 VKADF_CONST VIEW_SHADED = 0u;

@@ -11,7 +11,7 @@ layout(push_constant) uniform Push { ProbeParams params; };
 
 layout(std430, set = 0, binding = BINDING_PROBE_POINTS) readonly buffer Points { vec4 points[]; };
 layout(std430, set = 0, binding = BINDING_PROBE_RESULTS) writeonly buffer Results { vec4 results[]; };
-layout(std430, set = 0, binding = BINDING_PROBE_NODES) writeonly buffer LeafNodes { uint leaf_nodes[]; };
+layout(std430, set = 0, binding = BINDING_PROBE_CELLS) writeonly buffer LeafCells { uvec4 leaf_cells[]; };
 
 void main() {
     uint i = gl_GlobalInvocationID.x;
@@ -21,8 +21,8 @@ void main() {
     Leaf leaf;
     vec4 f = sample_field(local, leaf);
     // The value as the tracer's steps compute it, the gradient as its shading does.
-    float value = reconstruct_value(load_cell(leaf.leaf), cell_uvw(leaf, clamp(local, vec3(0.0), vec3(1.0))), leaf.size);
-    // Empty leaves keep no corners on the GPU (adf.h: compact_for_gpu): nothing to compare.
-    results[i] = leaf.type == NODE_LEAF_SURFACE ? vec4(value * root_size, f.yzw) : vec4(uintBitsToFloat(0x7FC00000u));
-    leaf_nodes[i] = leaf.node;
+    float value = reconstruct_value(load_cell(leaf), cell_uvw(leaf, clamp(local, vec3(0.0), vec3(1.0))), leaf.size);
+    // Empty leaves keep no corners on the GPU (layout.h): nothing to compare.
+    results[i] = leaf.type == KIND_SURFACE ? vec4(value * root_size, f.yzw) : vec4(uintBitsToFloat(0x7FC00000u));
+    leaf_cells[i] = uvec4(leaf.level, leaf.cell);
 }

@@ -143,7 +143,7 @@ float reconstruct_value(Cell c, vec3 uvw, float h) {
 vec4 sample_field(vec3 local, out Leaf leaf) {
     local = clamp(local, vec3(0.0), vec3(1.0));
     leaf = find_leaf(local);
-    return reconstruct(load_cell(leaf.leaf), cell_uvw(leaf, local), leaf.size);
+    return reconstruct(load_cell(leaf), cell_uvw(leaf, local), leaf.size);
 }
 
 #endif

@@ -77,7 +77,7 @@ Hit trace(vec3 o, vec3 d) {
     // waiting here costs no cell loads or reconstructions.
     Leaf leaf = find_leaf(o + t * d);
     h.cells++;
-    for (uint iteration = 0u; iteration < 4u * max_steps && leaf.type != NODE_LEAF_SURFACE; ++iteration) {
+    for (uint iteration = 0u; iteration < 4u * max_steps && leaf.type != KIND_SURFACE; ++iteration) {
         t = cell_exit(leaf, o, inv) + nudge;
         if (t > t_leave) return h;
         leaf = find_leaf(o + t * d);
@@ -87,8 +87,8 @@ Hit trace(vec3 o, vec3 d) {
     // Phase 2: sphere-trace surface leaves with their corners loaded once; cross the rest.
     for (uint iteration = 0u; iteration < 4u * max_steps && h.steps < max_steps; ++iteration) {
         float t_exit = cell_exit(leaf, o, inv);
-        if (leaf.type == NODE_LEAF_SURFACE) {
-            cell = load_cell(leaf.leaf);
+        if (leaf.type == KIND_SURFACE) {
+            cell = load_cell(leaf);
             while (h.steps < max_steps) {
                 float f = reconstruct_value(cell, cell_uvw(leaf, o + t * d), leaf.size);
                 h.steps++;
@@ -137,8 +137,8 @@ float field_value(vec3 local) {
     local = clamp(local, vec3(0.0), vec3(1.0));
     Leaf leaf = find_leaf(local);
     // Empty leaves have no corners on the GPU; the surface is at least half a cell away.
-    if (leaf.type != NODE_LEAF_SURFACE) return 0.5 * leaf.size;
-    return reconstruct_value(load_cell(leaf.leaf), cell_uvw(leaf, local), leaf.size);
+    if (leaf.type != KIND_SURFACE) return 0.5 * leaf.size;
+    return reconstruct_value(load_cell(leaf), cell_uvw(leaf, local), leaf.size);
 }
 
 // Soft shadow towards `l` (Quilez's penumbra estimate): sphere-traces the ADF from p, empty
@@ -153,11 +153,11 @@ float soft_shadow(vec3 p, vec3 l, float start) {
     for (int i = 0; i < 64 && t < t_leave; ++i) {
         vec3 q = p + t * l;
         Leaf leaf = find_leaf(q);
-        if (leaf.type != NODE_LEAF_SURFACE) {
+        if (leaf.type != KIND_SURFACE) {
             t = cell_exit(leaf, p, inv) + 1e-6;
             continue;
         }
-        float f = reconstruct_value(load_cell(leaf.leaf), cell_uvw(leaf, q), leaf.size);
+        float f = reconstruct_value(load_cell(leaf), cell_uvw(leaf, q), leaf.size);
         result = min(result, k * f / t);
         if (result < 0.01) return 0.0;
         t += max(f, 1e-4);

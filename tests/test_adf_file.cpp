@@ -155,7 +155,7 @@ TEST(AdfFile, LayoutIsAsDocumented) {
     const Bytes b = serialize_adf(adf);
     ASSERT_EQ(b.size(), kHeader + 4 * 9 + 4 * 64 + 4 * 4 * 27 + 4);
     EXPECT_EQ(std::memcmp(b.data(), "VKADF\r\n\x1a", 8), 0);
-    EXPECT_EQ(get_u32(b, 8), 1u);                     // version
+    EXPECT_EQ(get_u32(b, 8), 2u);                     // version
     EXPECT_EQ(get_u32(b, 12), 1u);                    // pseudo-tricubic
     EXPECT_EQ(get_u32(b, 16), 1u);                    // max level
     EXPECT_EQ(get_u32(b, 20), 0u);                    // full ADF
@@ -163,9 +163,34 @@ TEST(AdfFile, LayoutIsAsDocumented) {
     EXPECT_EQ(get_u32(b, 96), 8u);                    // leaves
     EXPECT_EQ(get_u32(b, 104), 27u);                  // corners
     EXPECT_EQ(get_u32(b, 112), 4u);                   // values per corner
+    EXPECT_EQ(get_u32(b, 116), 0u);                   // oct16 gradients
     EXPECT_EQ(get_u32(b, kHeader), 1u);               // root: internal, children at 1
     EXPECT_EQ(get_u32(b, kHeader + 4), 1u << 30);     // first leaf node
     EXPECT_EQ(get_u32(b, b.size() - 4), std::uint32_t(crc32(0L, b.data(), uInt(b.size() - 4))));
+}
+
+TEST(AdfFile, GradientFormatRoundTripsAndVersionOneFilesHaveFp16Gradients) {
+    Adf adf = two_level(Mode::pseudo_tricubic);
+    adf.gradients = Gradients::fp16;
+    Bytes b = serialize_adf(adf);
+    EXPECT_EQ(get_u32(b, 116), 1u);
+    auto back = parse_adf(b.data(), b.size());
+    ASSERT_TRUE(back) << back.message();
+    EXPECT_EQ(back->gradients, Gradients::fp16);
+    // A version-1 file: the same bytes with 0 where the format now is, and version 1.
+    b = serialize_adf(two_level(Mode::pseudo_tricubic));
+    b[8] = 1;
+    const uLong crc = crc32(0L, b.data(), uInt(b.size() - 4));
+    for (int i = 0; i < 4; ++i) b[b.size() - 4 + i] = std::uint8_t(crc >> (8 * i));
+    auto old = parse_adf(b.data(), b.size());
+    ASSERT_TRUE(old) << old.message();
+    EXPECT_EQ(old->gradients, Gradients::fp16) << "version 1 stored fp16 gradients";
+    // An unknown gradient format is refused.
+    b = serialize_adf(two_level(Mode::pseudo_tricubic));
+    b[116] = 2;
+    const uLong crc2 = crc32(0L, b.data(), uInt(b.size() - 4));
+    for (int i = 0; i < 4; ++i) b[b.size() - 4 + i] = std::uint8_t(crc2 >> (8 * i));
+    expect_refused(b, "unknown gradient format 2");
 }
 
 TEST(AdfFile, RoundTripIsByteExact) {
@@ -245,7 +270,7 @@ TEST(AdfFile, HeaderErrors) {
     expect_refused(b, "not a .adf file");
     expect_refused(Bytes{}, "not a .adf file");
     b = good;
-    put_u32(b, 8, 2);
+    put_u32(b, 8, 3);
     expect_refused(b, "newer vkadf");
     b = good;
     put_u32(b, 8, 0);

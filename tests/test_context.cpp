@@ -17,6 +17,7 @@
 
 #include "counting_allocator.h"
 
+#include "format/gpu_layout.h"
 #include "gpu/resources.h"
 #include "../shaders/layout.h"  // tests/ has no include path to the repository root
 #include "support.h"
@@ -49,8 +50,6 @@ Adf root_only_adf(Mode mode) {
     return adf;
 }
 
-std::uint32_t texels_per_corner(Mode mode) { return mode == Mode::tricubic ? 2u : 1u; }
-std::uint32_t channels(Mode mode) { return mode == Mode::trilinear ? 1u : 4u; }
 
 template <typename T>
 std::vector<T> as(const std::vector<std::uint8_t>& bytes) {
@@ -398,56 +397,32 @@ TEST(Resources, BufferAndImageRoundTrips) {
 
 // ---- upload_adf -------------------------------------------------------------------------------
 
-// Checks every texel of the corner image, and both buffers, against the ADF as the GPU holds
-// it (compact_for_gpu: only surface leaves and their corners).
-void expect_uploaded(Context& context, const Adf& full, const GpuAdf& gpu) {
-    const Adf adf = compact_for_gpu(full);
+// Checks the three buffers byte for byte against the GPU layout of the ADF
+// (format/gpu_layout.h, whose contents test_gpu_layout checks against the octree).
+void expect_uploaded(Context& context, const Adf& adf, const GpuAdf& gpu) {
     EXPECT_EQ(gpu.mode, adf.mode);
     EXPECT_EQ(gpu.max_level, adf.max_level);
     EXPECT_EQ(gpu.root_min, adf.root_min);
     EXPECT_EQ(gpu.root_size, adf.root_size);
     EXPECT_EQ(gpu.bbox_min, adf.bbox_min);
     EXPECT_EQ(gpu.bbox_max, adf.bbox_max);
+    auto expected = encode_gpu_layout(adf);
+    ASSERT_TRUE(expected) << expected.message();
 
     std::vector<std::uint8_t> bytes;
     ASSERT_TRUE(read_buffer(context, gpu.nodes, bytes));
-    EXPECT_EQ(as<std::uint32_t>(bytes), adf.nodes);
-    ASSERT_TRUE(read_buffer(context, gpu.leaves, bytes));
-    EXPECT_EQ(as<std::uint32_t>(bytes), adf.leaf_corners);
-
-    const glm::uvec3 e = corner_image_extent(adf);
-    EXPECT_EQ(gpu.corners.extent.width, e.x);
-    EXPECT_EQ(gpu.corners.extent.height, e.y);
-    EXPECT_EQ(gpu.corners.extent.depth, e.z);
-    EXPECT_EQ(gpu.corners.format, adf.mode == Mode::trilinear ? VK_FORMAT_R16_SFLOAT
-                                                              : VK_FORMAT_R16G16B16A16_SFLOAT);
-    auto read = read_image(context, gpu.corners, VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL, bytes);
-    ASSERT_TRUE(read) << read.message();
-    const std::vector<std::uint16_t> halves = as<std::uint16_t>(bytes);
-    const std::uint32_t ch = channels(adf.mode), tpc = texels_per_corner(adf.mode);
-    ASSERT_EQ(halves.size(), std::size_t(e.x) * e.y * e.z * ch);
-
-    // Corner s, value v sits in texel t = s * tpc + v / ch, channel v % ch, at the position
-    // layout.h gives; the read-back is x fastest, then y, then z.
-    std::vector<bool> used(halves.size(), false);
-    const std::uint32_t vpc = values_per_corner(adf.mode);
-    for (std::size_t s = 0; s < adf.corner_count(); ++s) {
-        for (std::uint32_t v = 0; v < vpc; ++v) {
-            const std::size_t t = s * tpc + v / ch;
-            const std::size_t x = t % layout::IMAGE_WIDTH;
-            const std::size_t y = (t / layout::IMAGE_WIDTH) % layout::IMAGE_HEIGHT;
-            const std::size_t z = t / (layout::IMAGE_WIDTH * layout::IMAGE_HEIGHT);
-            ASSERT_LT(x, e.x);
-            ASSERT_LT(y, e.y);
-            ASSERT_LT(z, e.z);
-            const std::size_t at = ((z * e.y + y) * e.x + x) * ch + v % ch;
-            used[at] = true;
-            EXPECT_EQ(glm::unpackHalf1x16(halves[at]), adf.corner_values[s * vpc + v])
-                << "corner " << s << " value " << v;
-        }
-    }
-    for (std::size_t i = 0; i < halves.size(); ++i)
-        if (!used[i]) EXPECT_EQ(halves[i], 0u) << "unused texel channel " << i << " is not 0";
+    ASSERT_EQ(bytes.size(), expected->node_bytes());
+    EXPECT_EQ(std::memcmp(bytes.data(), &expected->header, sizeof(expected->header)), 0) << "header";
+    EXPECT_EQ(std::memcmp(bytes.data() + sizeof(expected->header), expected->nodes.data(),
+                          expected->nodes.size() * sizeof(glm::uvec2)),
+              0)
+        << "internal nodes";
+    ASSERT_TRUE(read_buffer(context, gpu.buckets, bytes));
+    EXPECT_EQ(as<std::uint32_t>(bytes), expected->buckets);
+    ASSERT_TRUE(read_buffer(context, gpu.corners, bytes));
+    EXPECT_EQ(as<std::uint32_t>(bytes), expected->corners);
+    EXPECT_EQ(gpu.bytes(), expected->bytes());
+    EXPECT_EQ(gpu.bytes(), gpu_bytes(adf));
 }
 
 TEST(UploadAdf, RootOnlyAdfInEveryModeMatchesLayout) {
@@ -460,19 +435,18 @@ TEST(UploadAdf, RootOnlyAdfInEveryModeMatchesLayout) {
         auto gpu = upload_adf(*context, adf);
         ASSERT_TRUE(gpu) << gpu.message();
         expect_uploaded(*context, adf, *gpu);
-        EXPECT_EQ(gpu->bytes(), gpu->nodes.size + gpu->leaves.size + gpu->corners.bytes);
         destroy_gpu_adf(*context, *gpu);
         EXPECT_EQ(gpu->nodes.buffer, VK_NULL_HANDLE);
-        EXPECT_EQ(gpu->leaves.buffer, VK_NULL_HANDLE);
-        EXPECT_EQ(gpu->corners.image, VK_NULL_HANDLE);
+        EXPECT_EQ(gpu->buckets.buffer, VK_NULL_HANDLE);
+        EXPECT_EQ(gpu->corners.buffer, VK_NULL_HANDLE);
         destroy_gpu_adf(*context, *gpu);  // idempotent
     }
     expect_validation_clean(*context);
 }
 
-TEST(UploadAdf, ManyCornersFillSeveralRows) {
-    // 64 surface leaves with 8 corners each, all distinct: 512 corners (tricubic: 1024 texels,
-    // 4 rows), so texel positions go past the first row.
+TEST(UploadAdf, ManyLeavesShareTheirCornersByPosition) {
+    // 64 surface leaves of level 2 filling the root: 125 corner positions, each shared by up
+    // to 8 leaves through its index, as the builder shares them.
     auto context = validated_context();
     ASSERT_TRUE(context);
     for (Mode mode : {Mode::trilinear, Mode::tricubic}) {
@@ -482,13 +456,20 @@ TEST(UploadAdf, ManyCornersFillSeveralRows) {
         adf.nodes = {(0u << 30) | 1u};
         for (std::uint32_t c = 0; c < 8; ++c) adf.nodes.push_back((0u << 30) | (9u + 8u * c));
         adf.leaf_corners.clear();
+        auto bit = [](std::uint32_t c, int axis) { return (c >> axis) & 1u; };
         for (std::uint32_t leaf = 0; leaf < 64; ++leaf) {
             adf.nodes.push_back((1u << 30) | leaf);
-            for (std::uint32_t c = 0; c < 8; ++c) adf.leaf_corners.push_back(8 * leaf + c);
+            const std::uint32_t parent = leaf / 8, child = leaf % 8;
+            for (std::uint32_t c = 0; c < 8; ++c) {
+                std::uint32_t p[3];
+                for (int a = 0; a < 3; ++a) p[a] = 2 * bit(parent, a) + bit(child, a) + bit(c, a);
+                adf.leaf_corners.push_back(p[0] + 5 * p[1] + 25 * p[2]);
+            }
         }
         adf.corner_values.clear();
-        for (std::uint32_t i = 0; i < 512 * values_per_corner(mode); ++i)
+        for (std::uint32_t i = 0; i < 125 * values_per_corner(mode); ++i)
             adf.corner_values.push_back(float(int(i % 4001) - 2000) * 0.5f);  // exact in fp16
+        quantize_corners(adf);
         ASSERT_TRUE(validate(adf)) << validate(adf).message();
         auto gpu = upload_adf(*context, adf);
         ASSERT_TRUE(gpu) << gpu.message();

@@ -18,7 +18,8 @@ using namespace vkadf;
 
 namespace {
 
-Adf build_mesh_adf(const std::string& name, Mode mode, int level, double error, std::unique_ptr<DistanceOracle>* keep = nullptr) {
+Adf build_mesh_adf(const std::string& name, Mode mode, int level, double error, std::unique_ptr<DistanceOracle>* keep = nullptr,
+                   Gradients gradients = Gradients::oct16) {
     auto mesh = load_gltf(test::shared_mesh(name));
     EXPECT_TRUE(mesh.ok()) << mesh.message();
     auto oracle = DistanceOracle::create(mesh.value());
@@ -27,6 +28,7 @@ Adf build_mesh_adf(const std::string& name, Mode mode, int level, double error, 
     params.mode = mode;
     params.max_level = level;
     params.max_error = error;
+    params.gradients = gradients;
     auto adf = build_adf(*oracle.value(), params);
     EXPECT_TRUE(adf.ok()) << adf.message();
     if (keep) *keep = std::move(oracle.value());
@@ -44,7 +46,7 @@ std::vector<glm::vec3> points_in_leaves(const Adf& adf, std::size_t count) {
         const LeafLookup cell = find_leaf(adf, local);
         if (glm::any(glm::lessThan(cell.uvw, glm::vec3(0.02f))) || glm::any(glm::greaterThan(cell.uvw, glm::vec3(0.98f))))
             continue;
-        // Surface leaves only: the GPU keeps no corners for empty ones (compact_for_gpu).
+        // Surface leaves only: the GPU keeps no corners for empty ones (layout.h).
         if (cell.type != layout::NODE_LEAF_SURFACE) continue;
         points.push_back(glm::vec3(adf.root_min) + local * float(adf.root_size));
     }
@@ -57,8 +59,15 @@ TEST(Gpu, ShaderReconstructionEqualsTheReferenceForEveryScheme) {
     if (!test::has_shared()) GTEST_SKIP() << "../shared not present";
     auto context = test::validated_context();
     ASSERT_TRUE(context);
-    for (Mode mode : {Mode::trilinear, Mode::pseudo_tricubic, Mode::tricubic, Mode::trilinear_normals}) {
-        const Adf adf = build_mesh_adf("bunny", mode, 7, 1e-3);
+    struct Variant {
+        Mode mode;
+        Gradients gradients;
+    };
+    for (Variant variant : {Variant{Mode::trilinear, Gradients::oct16}, Variant{Mode::pseudo_tricubic, Gradients::oct16},
+                            Variant{Mode::tricubic, Gradients::oct16}, Variant{Mode::trilinear_normals, Gradients::oct16},
+                            Variant{Mode::pseudo_tricubic, Gradients::fp16}, Variant{Mode::tricubic, Gradients::fp16}}) {
+        const Mode mode = variant.mode;
+        const Adf adf = build_mesh_adf("bunny", mode, 7, 1e-3, nullptr, variant.gradients);
         const std::vector<glm::vec3> points = points_in_leaves(adf, 12000);
         auto gpu = upload_adf(*context, adf);
         ASSERT_TRUE(gpu.ok()) << gpu.message();
@@ -71,15 +80,15 @@ TEST(Gpu, ShaderReconstructionEqualsTheReferenceForEveryScheme) {
         for (std::size_t i = 0; i < points.size(); ++i) {
             const glm::vec3 local = (points[i] - glm::vec3(adf.root_min)) / float(adf.root_size);
             const LeafLookup cell = find_leaf(adf, local);
-            other_leaf += cell.node != probed->leaf_nodes[i];
+            other_leaf += glm::uvec4(std::uint32_t(cell.level), cell.cell) != probed->leaf_cells[i];
             glm::vec3 g;
             const float value = sample(adf, points[i], &g);
             const double h = cell.size * adf.root_size;  // world cell side
             worst_value = std::max(worst_value, std::fabs(value - probed->values[i].x) / h);
             worst_gradient = std::max(worst_gradient, double(glm::length(g - glm::vec3(probed->values[i].y, probed->values[i].z, probed->values[i].w))));
         }
-        std::printf("%s: %zu points, max |GPU - C++| %.2g of the cell size, gradient %.2g\n", to_string(mode),
-                    points.size(), worst_value, worst_gradient);
+        std::printf("%s (%s gradients): %zu points, max |GPU - C++| %.2g of the cell size, gradient %.2g\n",
+                    to_string(mode), to_string(variant.gradients), points.size(), worst_value, worst_gradient);
         EXPECT_EQ(other_leaf, 0u) << to_string(mode);
         EXPECT_LT(worst_value, 1e-5) << to_string(mode);
         EXPECT_LT(worst_gradient, 1e-3) << to_string(mode);

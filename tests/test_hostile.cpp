@@ -276,7 +276,7 @@ TEST_F(HostileAdf, WrongMagicAndVersion) {
             fix_crc(b);
             t.expect_refused(b, "bad magic");
         }
-    for (std::uint32_t version : {0u, 2u, 7u, 0x01000000u, 0xFFFFFFFFu}) {
+    for (std::uint32_t version : {0u, 3u, 7u, 0x01000000u, 0xFFFFFFFFu}) {
         Bytes b = file;
         put_u32(b, 8, version);
         fix_crc(b);
@@ -295,7 +295,13 @@ TEST_F(HostileAdf, WrongMagicAndVersion) {
         fix_crc(b);
         t.expect_refused(b, "values per corner " + std::to_string(per));
     }
-    for (std::size_t at = 116; at < kHeader; at += 4) {  // reserved
+    for (std::uint32_t gradients : {2u, 0xFFFFFFFFu}) {
+        Bytes b = file;
+        put_u32(b, 116, gradients);
+        fix_crc(b);
+        t.expect_refused(b, "gradient format " + std::to_string(gradients));
+    }
+    for (std::size_t at = 120; at < kHeader; at += 4) {  // reserved
         Bytes b = file;
         put_u32(b, at, 1);
         fix_crc(b);

@@ -108,11 +108,13 @@ Status section_cost(Setup& setup) {
         if (!status) return status;
         const double gpu_ns = (percentile(big_s, 0.0) - percentile(small_s, 0.0)) * 1e9 / double(big - small);
         progress(fmt("  %s: CPU %.1f ns/call, GPU probe %.1f ns/point", to_string(mode), cpu_ns, gpu_ns));
-        rows.push_back({to_string(mode), std::to_string(values_per_corner(mode)), std::to_string(bytes_per_corner(mode)),
+        rows.push_back({to_string(mode), std::to_string(values_per_corner(mode)), std::to_string(bytes_per_corner(mode, Gradients::oct16)) + " / " +
+                            std::to_string(bytes_per_corner(mode, Gradients::fp16)),
                         fmt("%.1f", cpu_ns), fmt("%.1f", gpu_ns)});
         j.push_back({{"mode", to_string(mode)},
                      {"values_per_corner", values_per_corner(mode)},
-                     {"bytes_per_corner", bytes_per_corner(mode)},
+                     {"bytes_per_corner", bytes_per_corner(mode, Gradients::oct16)},
+                     {"bytes_per_corner_fp16_gradients", bytes_per_corner(mode, Gradients::fp16)},
                      {"cpu_ns_per_call", cpu_ns},
                      {"gpu_probe_ns_per_point", gpu_ns},
                      {"gpu_probe_big_call_s", big_s},
@@ -120,7 +122,7 @@ Status section_cost(Setup& setup) {
     }
 
     report.section("1. Table 6.1, measured: storage and cost of one reconstruction");
-    report.table({"scheme", "values / corner", "bytes / corner (fp16, as stored)", "CPU ns / call",
+    report.table({"scheme", "values / corner", "bytes / corner slot (oct16 / fp16 gradients)", "CPU ns / call",
                   "GPU probe ns / point"},
                  rows);
     report.text(fmt("CPU: one thread, `reconstruct()` (value + analytic gradient) over %s calls on 64 random cells "

@@ -184,20 +184,24 @@ Status section_sphere_levels(Setup& setup) {
     if (!sphere) return sphere.error();
     const int size = setup.quick ? 96 : 200;
     const int last = setup.quick ? 5 : 6;
-    const Mode modes[2] = {Mode::trilinear, Mode::pseudo_tricubic};
+    // Pseudo-tricubic twice: with fp16 gradients (the chapter's precision) and with the default
+    // oct16 gradients, whose own quantization error (0.32 deg mean) shows at the finer levels.
+    const Mode modes[3] = {Mode::trilinear, Mode::pseudo_tricubic, Mode::pseudo_tricubic};
+    const Gradients gradients[3] = {Gradients::oct16, Gradients::fp16, Gradients::oct16};
+    const char* names[3] = {"trilinear", "pseudo-tricubic (fp16 gradients)", "pseudo-tricubic (oct16 gradients)"};
     std::vector<Rgba> images;
     struct Row {
-        NormalError rendered[2];
-        double field[2];
-        std::size_t cells[2];
+        NormalError rendered[3];
+        double field[3];
+        std::size_t cells[3];
     };
     std::vector<Row> table;
     Camera camera;
-    for (int m = 0; m < 2; ++m)
+    for (int m = 0; m < 3; ++m)
         for (int level = 2; level <= last; ++level) {
             if (m == 0) table.push_back({});
             Row& row = table[std::size_t(level - 2)];
-            auto built = build(*sphere.value(), modes[m], level, 1e-9);
+            auto built = build(*sphere.value(), modes[m], level, 1e-9, true, false, gradients[m]);
             if (!built) return built.error();
             const Adf& adf = built->adf;
             camera = orbit_camera(Orbit{30.0f, 20.0f, 1.1f}, adf.bbox_min, adf.bbox_max);
@@ -207,7 +211,7 @@ Status section_sphere_levels(Setup& setup) {
             row.rendered[m] = sphere_normal_error(frame.value(), camera, centre);
             row.field[m] = field_normal_error(adf, centre, radius);
             row.cells[m] = adf.nodes.size();
-            progress(fmt("  %s level %d: rendered normals mean %.4f deg, max %.4f deg", to_string(modes[m]), level,
+            progress(fmt("  %s level %d: rendered normals mean %.4f deg, max %.4f deg", names[m], level,
                          row.rendered[m].mean, row.rendered[m].max));
         }
     if (Status s = save_png(report, "fig6_4_sphere_levels.png", compose(images, last - 1)); !s) return s;
@@ -219,7 +223,9 @@ Status section_sphere_levels(Setup& setup) {
                     "`sample()`'s gradient at 4,000 random points on the sphere (no tracer).",
                     size, size));
     report.image("fig6_4_sphere_levels.png",
-                 fmt("Figure 6.4: top row trilinear, bottom row pseudo-tricubic; levels 2 to %d left to right", last));
+                 fmt("Figure 6.4: rows trilinear, pseudo-tricubic with fp16 gradients, pseudo-tricubic with oct16 "
+                     "gradients; levels 2 to %d left to right",
+                     last));
     std::vector<std::vector<std::string>> rows;
     Json j = Json::array();
     for (std::size_t i = 0; i < table.size(); ++i) {
@@ -228,25 +234,33 @@ Status section_sphere_levels(Setup& setup) {
         const char* ref = level == 4 ? "2.8° / 0.025°" : level == 6 ? "0.70° / 0.0015°" : "–";
         rows.push_back({std::to_string(level), fmt("%.3f°", r.rendered[0].mean), fmt("%.3f°", r.rendered[0].max),
                         fmt("%.4f°", r.rendered[1].mean), fmt("%.4f°", r.rendered[1].max),
-                        fmt("%.0f×", r.rendered[0].mean / r.rendered[1].mean), fmt("%.3f°", r.field[0]),
+                        fmt("%.0f×", r.rendered[0].mean / r.rendered[1].mean), fmt("%.4f°", r.rendered[2].mean),
+                        fmt("%.0f×", r.rendered[0].mean / r.rendered[2].mean), fmt("%.3f°", r.field[0]),
                         fmt("%.4f°", r.field[1]), ref});
         j.push_back({{"level", level},
                      {"trilinear", {{"mean_deg", r.rendered[0].mean}, {"max_deg", r.rendered[0].max},
                                     {"field_mean_deg", r.field[0]}, {"hits", r.rendered[0].hits}, {"cells", r.cells[0]}}},
                      {"pseudo_tricubic", {{"mean_deg", r.rendered[1].mean}, {"max_deg", r.rendered[1].max},
-                                          {"field_mean_deg", r.field[1]}, {"hits", r.rendered[1].hits}, {"cells", r.cells[1]}}}});
+                                          {"field_mean_deg", r.field[1]}, {"hits", r.rendered[1].hits}, {"cells", r.cells[1]}}},
+                     {"pseudo_tricubic_oct16", {{"mean_deg", r.rendered[2].mean}, {"max_deg", r.rendered[2].max},
+                                                {"field_mean_deg", r.field[2]}, {"hits", r.rendered[2].hits}, {"cells", r.cells[2]}}}});
     }
-    report.table({"level", "trilinear mean", "trilinear max", "pseudo mean", "pseudo max", "mean ratio",
-                  "field: trilinear", "field: pseudo", "DESIGN.md field (tl / pt)"},
+    report.table({"level", "trilinear mean", "trilinear max", "pseudo mean (fp16)", "pseudo max (fp16)", "mean ratio",
+                  "pseudo mean (oct16)", "ratio (oct16)", "field: trilinear", "field: pseudo (fp16)",
+                  "DESIGN.md field (tl / pt)"},
                  rows);
     const Row& l4 = table[2];
     const double ratio = l4.rendered[0].mean / l4.rendered[1].mean;
     report.goal("at level 4, mean normal error of pseudo-tricubic ≤ trilinear's / 50", ratio >= 50.0,
-                fmt("rendered: %.3f° vs %.4f°, %.0f× smaller; field: %.3f° vs %.4f°", l4.rendered[0].mean,
-                    l4.rendered[1].mean, ratio, l4.field[0], l4.field[1]));
+                fmt("with fp16 gradients, rendered: %.3f° vs %.4f°, %.0f× smaller; field: %.3f° vs %.4f°. With the "
+                    "default oct16 gradients %.4f°, %.0f× smaller: the 16-bit gradient's own error (0.32° mean) is "
+                    "the floor, the price of half the corner memory",
+                    l4.rendered[0].mean, l4.rendered[1].mean, ratio, l4.field[0], l4.field[1], l4.rendered[2].mean,
+                    l4.rendered[0].mean / l4.rendered[2].mean));
     report.json["figure_6_4"] = j;
     report.json["goals"]["sphere_level4"] = {{"trilinear_mean_deg", l4.rendered[0].mean},
                                              {"pseudo_tricubic_mean_deg", l4.rendered[1].mean},
+                                             {"pseudo_tricubic_oct16_mean_deg", l4.rendered[2].mean},
                                              {"ratio", ratio}};
     return success();
 }

@@ -108,9 +108,10 @@ std::optional<Mode> trilinear_normals_mode() {
 }
 
 Result<Built> build(const DistanceOracle& oracle, Mode mode, int max_level, double max_error, bool surface,
-                    bool strict) {
+                    bool strict, Gradients gradients) {
     BuildParams params;
     params.mode = mode;
+    params.gradients = gradients;
     params.max_level = max_level;
     params.max_error = max_error;
     params.surface = surface;

@@ -89,7 +89,7 @@ struct Built {
 };
 // strict: BuildParams::strict (117 test points against 0.75 x max error).
 Result<Built> build(const DistanceOracle& oracle, Mode mode, int max_level, double max_error, bool surface = true,
-                    bool strict = false);
+                    bool strict = false, Gradients gradients = Gradients::oct16);
 
 // Renders one frame of an ADF (uploads, renders, frees).
 Result<Frame> render_adf(Setup& setup, const Adf& adf, const Camera& camera, int width, int height,

@@ -69,12 +69,15 @@ const char* kBuildOptionsHelp =
     "                    root cube's side (default 1e-3)\n"
     "  --surface         refine only cells that can hold the surface (default)\n"
     "  --full            refine every cell until it meets the error bound\n"
+    "  --gradients G     corner gradients on the GPU: oct16 (default: a unit vector in 16 bits,\n"
+    "                    mean error 0.32 deg) or fp16 (twice the bytes, the chapter's precision)\n"
     "  --strict          keep the error bound between test points too (117 test points per\n"
     "                    cell against 0.75 x max error; the default is the chapter's 27 points)\n"
     "  --max-memory MIB  stop with an error if the build would need more (default: half of RAM)\n";
 
 void add_build_options(OptionSpec& spec) {
-    for (const char* o : {"--mode", "--max-level", "--max-error", "--max-memory"}) spec.with_value.insert(o);
+    for (const char* o : {"--mode", "--max-level", "--max-error", "--max-memory", "--gradients"})
+        spec.with_value.insert(o);
     for (const char* o : {"--surface", "--full", "--strict"}) spec.flags.insert(o);
 }
 
@@ -84,6 +87,11 @@ Result<BuildParams> build_params_from(const Args& args) {
         auto mode = parse_mode(args.get("--mode"));
         if (!mode) return mode.error();
         params.mode = mode.value();
+    }
+    if (args.values.count("--gradients")) {
+        auto gradients = parse_gradients(args.get("--gradients"));
+        if (!gradients) return gradients.error();
+        params.gradients = gradients.value();
     }
     if (args.values.count("--max-level")) {
         auto level = parse_int(args.get("--max-level"), "--max-level", kMinLevel, kMaxLevel);
@@ -174,8 +182,12 @@ Json adf_json(const Adf& adf) {
     j["max_error"] = adf.max_error;
     j["max_error_absolute"] = adf.max_error * adf.root_size;
     j["surface"] = adf.surface;
-    j["bytes"] = gpu_bytes(adf);
-    j["bytes_per_corner"] = bytes_per_corner(adf.mode);
+    const GpuFootprint gpu = gpu_footprint(adf);
+    j["gradients"] = to_string(adf.gradients);
+    j["bytes"] = gpu.bytes();
+    j["bytes_per_corner"] = bytes_per_corner(adf.mode, adf.gradients);
+    j["gpu"] = {{"node_bytes", gpu.node_bytes}, {"hash_bytes", gpu.hash_bytes}, {"corner_bytes", gpu.corner_bytes},
+                {"surface_corners", gpu.corners}, {"slots", gpu.slots}};
     j["root_min"] = {adf.root_min.x, adf.root_min.y, adf.root_min.z};
     j["root_size"] = adf.root_size;
     j["bbox_min"] = {adf.bbox_min.x, adf.bbox_min.y, adf.bbox_min.z};
@@ -206,8 +218,13 @@ void print_adf_summary(const Adf& adf) {
     std::printf("max error %.3g of the root side (%.4g world units); root cube min (%.4g, %.4g, %.4g), side %.4g\n",
                 adf.max_error, adf.max_error * adf.root_size, adf.root_min.x, adf.root_min.y, adf.root_min.z,
                 adf.root_size);
-    std::printf("GPU memory %.3f MiB (%u bytes per corner sample)\n", double(gpu_bytes(adf)) / (1 << 20),
-                bytes_per_corner(adf.mode));
+    const GpuFootprint gpu = gpu_footprint(adf);
+    const double mib = 1024.0 * 1024.0;
+    std::printf("GPU memory %.3f MiB: octree %.3f, corner hash %.3f, %zu corners of surface leaves in %zu slots of "
+                "%u bytes (%s gradients) %.3f\n",
+                double(gpu.bytes()) / mib, double(gpu.node_bytes) / mib, double(gpu.hash_bytes) / mib, gpu.corners,
+                gpu.slots, bytes_per_corner(adf.mode, adf.gradients),
+                adf.mode == Mode::trilinear ? "no" : to_string(adf.gradients), double(gpu.corner_bytes) / mib);
 }
 
 void print_build_stats(const BuildStats& stats, const Adf& adf) {

@@ -22,11 +22,21 @@ inline constexpr std::uint32_t kModeCount = 4;
 inline bool is_known_mode(std::uint32_t mode) { return mode < kModeCount; }
 const char* to_string(Mode mode);
 Result<Mode> parse_mode(const std::string& text);
+// How corner gradients are stored on the GPU (shaders/layout.h, "Corner samples"): oct16 is a
+// unit vector in 16 bits (mean error 0.32 deg, max 0.63 deg), half the memory of fp16, which
+// keeps three fp16 components (the chapter's precision, about 0.02 deg). Trilinear stores no
+// gradients and ignores it.
+enum class Gradients : std::uint32_t { oct16 = 0, fp16 = 1 };
+const char* to_string(Gradients gradients);
+Result<Gradients> parse_gradients(const std::string& text);
+
 // Stored values per corner: 1 (f), 4 (f, fx, fy, fz: pseudo-tricubic, trilinear-normals) or
 // 8 (+ fxy, fxz, fyz, fxyz: tricubic).
 std::uint32_t values_per_corner(Mode mode);
-// Bytes per corner as stored on the GPU (fp16 values; tricubic uses two RGBA16F texels).
-std::uint32_t bytes_per_corner(Mode mode);
+// Bytes per corner slot on the GPU (shaders/layout.h, "Corner samples"): trilinear 2 (fp16 f);
+// pseudo-tricubic and trilinear-normals 4 (oct16) or 8 (fp16); tricubic 4 more words' worth of
+// fp16 mixed partials: 12 or 16.
+std::uint32_t bytes_per_corner(Mode mode, Gradients gradients);
 
 inline constexpr int kMinLevel = 1;
 inline constexpr int kMaxLevel = 12;
@@ -35,10 +45,11 @@ inline constexpr int kMaxLevel = 12;
 // in shaders/layout.h. Corner values are in root units: distances divided by root_size,
 // derivatives taken with respect to root-normalized coordinates (so fx, fy, fz are unchanged
 // and the mixed partials are multiplied by root_size). That keeps fp16 precision independent
-// of the model's scale. They are kept exactly as the GPU sees them (rounded to fp16), so the
+// of the model's scale. They are kept exactly as the GPU sees them (quantize_corners), so the
 // C++ reconstruction and the GPU's agree to rounding of the arithmetic alone.
 struct Adf {
     Mode mode = Mode::pseudo_tricubic;
+    Gradients gradients = Gradients::oct16;
     std::uint32_t max_level = 0;   // deepest level allowed when it was built
     double max_error = 0.0;        // relative to root_size
     bool surface = true;           // surface ADF (only cells near the surface refined)
@@ -55,15 +66,24 @@ struct Adf {
     std::size_t corner_count() const;
 };
 
-// The ADF as the GPU holds it: the tracer never reconstructs inside empty leaves (it crosses
-// them whole), so only surface leaves keep a leaf record and only their corners are uploaded;
-// empty leaves' node words point at leaf 0. The result is a valid Adf.
-Adf compact_for_gpu(const Adf& adf);
-// Bytes the ADF takes on the GPU (compact_for_gpu): node buffer, leaf buffer and the 3D image
-// as allocated.
+// Bytes the ADF takes on the GPU: the internal nodes, and the corners of surface leaves in a
+// perfect hash of their positions (shaders/layout.h). Empty leaves take nothing: the tracer
+// crosses them whole.
 std::size_t gpu_bytes(const Adf& adf);
-// The 3D image extent that holds the corner texels (width, height, depth).
-glm::uvec3 corner_image_extent(const Adf& adf);
+// The same, by buffer.
+struct GpuFootprint {
+    std::size_t node_bytes = 0;    // header and internal nodes
+    std::size_t hash_bytes = 0;    // seeds of the corner hash
+    std::size_t corner_bytes = 0;  // the slots
+    std::size_t corners = 0;       // corners of surface leaves (distinct positions)
+    std::size_t slots = 0;
+    std::size_t bytes() const { return node_bytes + hash_bytes + corner_bytes; }
+};
+GpuFootprint gpu_footprint(const Adf& adf);
+// Rounds every corner value to what the GPU stores: fp16 values, gradients as adf.gradients
+// says (oct16: unit vectors). build_adf's output already is; apply it to an ADF made by hand
+// before holding GPU results against the C++ reconstruction.
+void quantize_corners(Adf& adf);
 
 // Checks every invariant the tracer relies on: node order (children after parents, so no
 // cycles), indices in range, depth <= max_level, finite values, sizes that add up. Run by
@@ -97,6 +117,7 @@ struct BuildProgress {
 
 struct BuildParams {
     Mode mode = Mode::pseudo_tricubic;
+    Gradients gradients = Gradients::oct16;
     int max_level = 8;        // kMinLevel..kMaxLevel
     double max_error = 1e-3;  // relative to the root side; > 0
     bool surface = true;      // false: a full ADF, every cell error-bounded

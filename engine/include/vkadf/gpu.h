@@ -117,21 +117,22 @@ struct GpuImage {
 };
 
 // An ADF on the device. The caller owns it and frees it with destroy_gpu_adf() before the
-// context goes. After upload the corner image is in SHADER_READ_ONLY_OPTIMAL and all
-// buffers are visible to compute shaders (the upload waits for its own transfer).
+// context goes. After upload all its buffers are visible to compute shaders (the upload
+// waits for its own transfer).
 struct GpuAdf {
     Mode mode = Mode::pseudo_tricubic;
+    Gradients gradients = Gradients::oct16;
     std::uint32_t max_level = 0;
     glm::dvec3 root_min{0.0};
     double root_size = 1.0;
     glm::vec3 bbox_min{0.0f}, bbox_max{0.0f};
-    GpuBuffer nodes;    // uint32 node words
-    GpuBuffer leaves;   // 8 uint32 corner indices per leaf
-    GpuImage corners;   // the corner samples (layout.h)
+    GpuBuffer nodes;    // header and internal nodes (shaders/layout.h)
+    GpuBuffer buckets;  // seeds of the corner hash
+    GpuBuffer corners;  // the corner samples, by hash slot
     // Unique per upload on its context (Vulkan may hand out the same handle values again
     // after a destroy): what a TraceBinding is checked against.
     std::uint64_t upload_id = 0;
-    VkDeviceSize bytes() const { return nodes.size + leaves.size + corners.bytes; }
+    VkDeviceSize bytes() const { return nodes.size + buckets.size + corners.size; }
 };
 // Validates the ADF (validate(const Adf&)) first: nothing is created for an invalid one.
 Result<GpuAdf> upload_adf(Context& context, const Adf& adf);

@@ -8,7 +8,8 @@
 //   2. a cell that cannot hold the surface (|d(centre)| > half its diagonal + max error) stays
 //      a leaf in a surface ADF and is marked empty, so the tracer can skip it;
 //   3. otherwise the reconstruction from the corner samples, exactly as the GPU sees them
-//      (rounded to fp16), is compared with the exact distance at the error-test points, and
+//      (quantized: layout.h, "Corner samples"), is compared with the exact distance at the
+//      error-test points, and
 //      the cell is split while the error exceeds max_error and the level is below max_level.
 // Levels are emitted in breadth-first order, so the 8 children of a cell are contiguous and
 // come after it, as shaders/layout.h requires.
@@ -21,6 +22,7 @@
 
 #include <glm/gtc/packing.hpp>
 
+#include "format/gpu_layout.h"
 #include "shaders/layout.h"
 #include "util/parallel.h"
 #include "vkadf/adf.h"
@@ -71,10 +73,6 @@ std::vector<glm::ivec3> make_test_points(bool strict) {
     return points;
 }
 
-float to_fp16(float value) {
-    return glm::unpackHalf1x16(glm::packHalf1x16(glm::clamp(value, -65504.0f, 65504.0f)));
-}
-
 std::size_t physical_memory() {
     const long pages = sysconf(_SC_PHYS_PAGES), page = sysconf(_SC_PAGE_SIZE);
     return pages > 0 && page > 0 ? std::size_t(pages) * std::size_t(page) : std::size_t(8) << 30;
@@ -86,6 +84,7 @@ public:
         : oracle_(oracle), params_(params), test_points_(make_test_points(params.strict)) {
         const Mesh& mesh = oracle.mesh();
         adf_.mode = params.mode;
+        adf_.gradients = params.gradients;
         adf_.max_level = std::uint32_t(params.max_level);
         adf_.max_error = params.max_error;
         adf_.surface = params.surface;
@@ -235,15 +234,14 @@ private:
         auto [it, inserted] = corners_.try_emplace(key, std::uint32_t(adf_.corner_count()));
         if (!inserted) return it->second;
         const Exact& e = cache_.at(key);
-        adf_.corner_values.push_back(to_fp16(e.distance));
-        if (adf_.mode != Mode::trilinear) {
-            for (int a = 0; a < 3; ++a) adf_.corner_values.push_back(to_fp16(e.gradient[a]));
-        }
-        if (adf_.mode == Mode::tricubic) {
-            // Filled in parallel for the whole level by fill_mixed_partials().
-            adf_.corner_values.insert(adf_.corner_values.end(), 4, 0.0f);
-            pending_partials_.push_back({it->second, key});
-        }
+        // Quantized as the GPU stores it (format/gpu_layout.h), so the error test sees what the
+        // tracer will.
+        float v[8] = {e.distance, e.gradient.x, e.gradient.y, e.gradient.z, 0.0f, 0.0f, 0.0f, 0.0f};
+        quantize_corner(adf_.mode, adf_.gradients, v);
+        adf_.corner_values.insert(adf_.corner_values.end(), v, v + values_per_corner(adf_.mode));
+        // Tricubic: the mixed partials are filled in parallel for the whole level by
+        // fill_mixed_partials().
+        if (adf_.mode == Mode::tricubic) pending_partials_.push_back({it->second, key});
         return it->second;
     }
 
@@ -253,10 +251,10 @@ private:
             for (std::size_t i = begin; i < end; ++i) {
                 const MixedPartials m = mixed_partials(world(pending_partials_[i].key), level);
                 float* v = &adf_.corner_values[std::size_t(pending_partials_[i].corner) * 8 + 4];
-                v[0] = to_fp16(m.fxy);
-                v[1] = to_fp16(m.fxz);
-                v[2] = to_fp16(m.fyz);
-                v[3] = to_fp16(m.fxyz);
+                v[0] = round_to_fp16(m.fxy);
+                v[1] = round_to_fp16(m.fxz);
+                v[2] = round_to_fp16(m.fyz);
+                v[3] = round_to_fp16(m.fxyz);
             }
         });
         queries_ += 10 * pending_partials_.size();
@@ -346,6 +344,8 @@ private:
 Status validate(const BuildParams& params) {
     if (!is_known_mode(std::uint32_t(params.mode)))
         return Error{"unknown reconstruction mode"};
+    if (params.gradients != Gradients::oct16 && params.gradients != Gradients::fp16)
+        return Error{"unknown gradient format"};
     if (params.max_level < kMinLevel || params.max_level > kMaxLevel)
         return Error{"max level " + std::to_string(params.max_level) + " is out of range: use " +
                      std::to_string(kMinLevel) + ".." + std::to_string(kMaxLevel) + " (8 is a good start)"};

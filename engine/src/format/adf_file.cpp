@@ -15,7 +15,9 @@
 //       96    8  u64 leaf_count
 //      104    8  u64 corner_count
 //      112    4  u32 values_per_corner (must equal values_per_corner(mode))
-//      116   12  reserved, zero
+//      116    4  u32 gradient format (Gradients: 0 oct16, 1 fp16); version 1 files have 0
+//                here and fp16 gradients
+//      120    8  reserved, zero
 //      128       u32 nodes[node_count], u32 leaf_corners[8 * leaf_count],
 //                f32 corner_values[values_per_corner * corner_count]
 //      end-4  4  u32 CRC-32 (zlib) of every byte before it
@@ -40,7 +42,7 @@ namespace vkadf {
 namespace {
 
 constexpr std::uint8_t kMagic[8] = {'V', 'K', 'A', 'D', 'F', '\r', '\n', 0x1a};
-constexpr std::uint32_t kFormatVersion = 1;
+constexpr std::uint32_t kFormatVersion = 2;
 constexpr std::size_t kHeaderSize = 128;
 constexpr std::size_t kCrcSize = 4;
 constexpr std::uint64_t kMaxFileSize = std::uint64_t(4) << 30;  // 4 GiB
@@ -136,7 +138,8 @@ std::vector<std::uint8_t> serialize_adf(const Adf& adf) {
     w.u64(adf.leaf_corners.size() / 8);
     w.u64(corners);
     w.u32(per_corner);
-    for (int i = 0; i < 3; ++i) w.u32(0);  // reserved
+    w.u32(std::uint32_t(adf.gradients));
+    for (int i = 0; i < 2; ++i) w.u32(0);  // reserved
     for (std::uint32_t v : adf.nodes) w.u32(v);
     for (std::uint32_t v : adf.leaf_corners) w.u32(v);
     for (float v : adf.corner_values) w.f32(v);
@@ -154,8 +157,7 @@ Result<Adf> parse_adf(const std::uint8_t* data, std::size_t size) {
         return Error{"this .adf file has format version " + std::to_string(version) +
                      ", written by a newer vkadf (this one reads version " +
                      std::to_string(kFormatVersion) + "); upgrade vkadf or rebuild the file"};
-    if (version != kFormatVersion)
-        return corrupt("format version " + std::to_string(version) + " does not exist");
+    if (version == 0) return corrupt("format version 0 does not exist");
     if (size < kHeaderSize + kCrcSize) return corrupt("the file is truncated inside its header");
 
     const std::uint32_t mode = r.u32(12);
@@ -188,7 +190,13 @@ Result<Adf> parse_adf(const std::uint8_t* data, std::size_t size) {
     if (!finite3(adf.bbox_min.x, adf.bbox_min.y, adf.bbox_min.z) ||
         !finite3(adf.bbox_max.x, adf.bbox_max.y, adf.bbox_max.z))
         return corrupt("the bounding box is not finite");
-    for (std::size_t at = 116; at < kHeaderSize; at += 4)
+    // Version 1 had no gradient format: its gradients were fp16.
+    const std::uint32_t gradients = version == 1 ? r.u32(116) + 1 : r.u32(116);
+    if (gradients > std::uint32_t(Gradients::fp16))
+        return corrupt(version == 1 ? "reserved header bytes are not zero"
+                                    : "unknown gradient format " + std::to_string(gradients));
+    adf.gradients = Gradients(gradients);
+    for (std::size_t at = 120; at < kHeaderSize; at += 4)
         if (r.u32(at) != 0) return corrupt("reserved header bytes are not zero");
 
     // Each count is bounded by what the file could hold before any multiplication, so the

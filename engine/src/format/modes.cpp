@@ -27,6 +27,16 @@ Result<Mode> parse_mode(const std::string& text) {
                  "': use trilinear, pseudo-tricubic, tricubic or trilinear-normals"};
 }
 
+const char* to_string(Gradients gradients) {
+    return gradients == Gradients::fp16 ? "fp16" : "oct16";
+}
+
+Result<Gradients> parse_gradients(const std::string& text) {
+    if (text == "oct16") return Gradients::oct16;
+    if (text == "fp16") return Gradients::fp16;
+    return Error{"unknown gradient format '" + text + "': use oct16 (4 bytes per corner) or fp16 (8 bytes)"};
+}
+
 std::uint32_t values_per_corner(Mode mode) {
     switch (mode) {
         case Mode::trilinear: return 1;
@@ -37,13 +47,13 @@ std::uint32_t values_per_corner(Mode mode) {
     return 0;
 }
 
-std::uint32_t bytes_per_corner(Mode mode) {
-    // fp16 texels: R16F (2 bytes), RGBA16F (8 bytes), two RGBA16F (16 bytes).
+std::uint32_t bytes_per_corner(Mode mode, Gradients gradients) {
+    const std::uint32_t value_and_gradient = gradients == Gradients::fp16 ? 8 : 4;
     switch (mode) {
         case Mode::trilinear: return 2;
-        case Mode::pseudo_tricubic: return 8;
-        case Mode::tricubic: return 16;
-        case Mode::trilinear_normals: return 8;
+        case Mode::pseudo_tricubic: return value_and_gradient;
+        case Mode::tricubic: return value_and_gradient + 8;
+        case Mode::trilinear_normals: return value_and_gradient;
     }
     return 0;
 }

@@ -1,5 +1,7 @@
 #include "format/octree.h"
 
+#include "format/gpu_layout.h"
+
 #include <cmath>
 #include <string>
 #include <vector>
@@ -16,58 +18,13 @@ std::size_t Adf::corner_count() const {
     return n ? corner_values.size() / n : 0;
 }
 
-static std::uint32_t texels_per_corner(Mode mode) { return mode == Mode::tricubic ? 2 : 1; }
-
-glm::uvec3 corner_image_extent(const Adf& adf) {
-    const std::uint64_t texels = std::max<std::uint64_t>(1, adf.corner_count() * texels_per_corner(adf.mode));
-    const std::uint64_t rows = (texels + L::IMAGE_WIDTH - 1) / L::IMAGE_WIDTH;
-    const std::uint64_t height = std::min<std::uint64_t>(rows, L::IMAGE_HEIGHT);
-    const std::uint64_t depth = (rows + L::IMAGE_HEIGHT - 1) / L::IMAGE_HEIGHT;
-    return glm::uvec3(L::IMAGE_WIDTH, std::uint32_t(height), std::uint32_t(depth));
+GpuFootprint gpu_footprint(const Adf& adf) {
+    auto gpu = encode_gpu_layout(adf);
+    if (!gpu) return {};
+    return {gpu->node_bytes(), gpu->bucket_bytes(), gpu->corner_bytes(), gpu->surface_corners, gpu->header.hash.y};
 }
 
-Adf compact_for_gpu(const Adf& adf) {
-    Adf gpu = adf;
-    gpu.nodes.clear();
-    gpu.leaf_corners.clear();
-    gpu.corner_values.clear();
-    const std::uint32_t per_corner = values_per_corner(adf.mode);
-    std::vector<std::uint32_t> corner_map(adf.corner_count(), ~0u);
-    auto keep_corner = [&](std::uint32_t c) {
-        if (corner_map[c] == ~0u) {
-            corner_map[c] = std::uint32_t(gpu.corner_values.size() / per_corner);
-            gpu.corner_values.insert(gpu.corner_values.end(), adf.corner_values.begin() + std::size_t(c) * per_corner,
-                                     adf.corner_values.begin() + std::size_t(c + 1) * per_corner);
-        }
-        return corner_map[c];
-    };
-    gpu.nodes.reserve(adf.nodes.size());
-    for (std::uint32_t word : adf.nodes) {
-        const std::uint32_t type = word >> L::NODE_TYPE_SHIFT;
-        if (type == L::NODE_LEAF_SURFACE) {
-            const std::uint32_t leaf = word & L::NODE_PAYLOAD_MASK;
-            gpu.nodes.push_back((type << L::NODE_TYPE_SHIFT) | std::uint32_t(gpu.leaf_count()));
-            for (std::uint32_t c = 0; c < 8; ++c) gpu.leaf_corners.push_back(keep_corner(adf.leaf_corners[8 * leaf + c]));
-        } else if (type == L::NODE_LEAF_EMPTY) {
-            gpu.nodes.push_back(type << L::NODE_TYPE_SHIFT);  // leaf 0: never read by the tracer
-        } else {
-            gpu.nodes.push_back(word);
-        }
-    }
-    if (gpu.leaf_corners.empty()) {  // nothing near the surface: one placeholder leaf
-        gpu.leaf_corners.assign(8, 0);
-        gpu.corner_values.assign(per_corner, 0.0f);
-    }
-    return gpu;
-}
-
-static std::size_t allocated_bytes(const Adf& adf) {
-    const glm::uvec3 e = corner_image_extent(adf);
-    const std::size_t texel_bytes = adf.mode == Mode::trilinear ? 2 : 8;
-    return adf.nodes.size() * 4 + adf.leaf_corners.size() * 4 + std::size_t(e.x) * e.y * e.z * texel_bytes;
-}
-
-std::size_t gpu_bytes(const Adf& adf) { return allocated_bytes(compact_for_gpu(adf)); }
+std::size_t gpu_bytes(const Adf& adf) { return gpu_footprint(adf).bytes(); }
 
 void root_cube(glm::vec3 bbox_min, glm::vec3 bbox_max, glm::dvec3& root_min, double& root_size) {
     const glm::dvec3 lo(bbox_min), hi(bbox_max);
@@ -83,6 +40,8 @@ Status validate(const Adf& adf) {
     };
     if (!is_known_mode(std::uint32_t(adf.mode)))
         return fail("unknown reconstruction mode");
+    if (adf.gradients != Gradients::oct16 && adf.gradients != Gradients::fp16)
+        return fail("unknown gradient format");
     if (adf.max_level < std::uint32_t(kMinLevel) || adf.max_level > std::uint32_t(kMaxLevel))
         return fail("max level " + std::to_string(adf.max_level) + " is outside 1.." +
                     std::to_string(kMaxLevel));
@@ -106,9 +65,7 @@ Status validate(const Adf& adf) {
     if (adf.corner_values.size() % per_corner != 0) return fail("corner values do not add up to whole corners");
     const std::size_t corners = adf.corner_count();
     if (corners == 0) return fail("no corner samples");
-    const std::uint64_t texels = std::uint64_t(corners) * texels_per_corner(adf.mode);
-    if (texels > std::uint64_t(L::IMAGE_WIDTH) * L::IMAGE_HEIGHT * L::IMAGE_MAX_DEPTH)
-        return fail("too many corner samples for one 3D image");
+    if (corners > L::MAX_CORNERS) return fail("more than " + std::to_string(L::MAX_CORNERS) + " corner samples");
     for (float v : adf.corner_values)
         if (!std::isfinite(v) || std::fabs(v) > 65504.0f) return fail("a corner value is not finite");
 
@@ -162,6 +119,7 @@ LeafLookup find_leaf(const Adf& adf, glm::vec3 local) {
             const glm::uvec3 origin = q >> (kBits - level);
             r.node = index;
             r.type = type;
+            r.cell = origin;
             r.leaf = word & L::NODE_PAYLOAD_MASK;
             r.level = int(level);
             r.size = 1.0f / scale;

@@ -1,5 +1,5 @@
 // Octree descent shared by the reference reconstruction, the builder and the tests. The GPU's
-// descent (shaders/octree.glsl) is the same integer walk, so both find the same leaf.
+// descent (shaders/adf.glsl, on the GPU's form of the octree) is the same integer walk, so both find the same leaf.
 #pragma once
 
 #include <cstdint>
@@ -17,6 +17,7 @@ struct LeafLookup {
     int level = 0;
     float size = 1.0f;        // cell side, root units
     glm::vec3 cell_min{0.0f}; // root units
+    glm::uvec3 cell{0u};      // integer position at its level (cell_min * 2^level)
     glm::vec3 uvw{0.0f};      // local coordinates in the cell, [0,1]^3
 };
 

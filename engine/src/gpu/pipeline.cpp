@@ -44,33 +44,31 @@ Result<ComputePipeline> create_compute_pipeline(Context& context, const std::uin
     module_info.sType = VK_STRUCTURE_TYPE_SHADER_MODULE_CREATE_INFO;
     module_info.codeSize = spirv_bytes;
     module_info.pCode = spirv;
-    VkShaderModule module = VK_NULL_HANDLE;
-    if (Status s = vk_check(vkCreateShaderModule(device, &module_info, context.allocator(), &module),
+    if (Status s = vk_check(vkCreateShaderModule(device, &module_info, context.allocator(), &p.module),
                             "vkCreateShaderModule");
         !s)
         return fail(s);
-
-    for (std::uint32_t mode = 0; mode < layout::MODE_COUNT; ++mode) {
-        VkSpecializationMapEntry entry{layout::SPEC_MODE, 0, sizeof(std::uint32_t)};
-        VkSpecializationInfo spec{1, &entry, sizeof(mode), &mode};
-        VkComputePipelineCreateInfo info{};
-        info.sType = VK_STRUCTURE_TYPE_COMPUTE_PIPELINE_CREATE_INFO;
-        info.stage.sType = VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO;
-        info.stage.stage = VK_SHADER_STAGE_COMPUTE_BIT;
-        info.stage.module = module;
-        info.stage.pName = "main";
-        info.stage.pSpecializationInfo = &spec;
-        info.layout = p.layout;
-        Status s = vk_check(vkCreateComputePipelines(device, context.pipeline_cache(), 1, &info,
-                                                     context.allocator(), &p.pipelines[mode]),
-                            "vkCreateComputePipelines");
-        if (!s) {
-            vkDestroyShaderModule(device, module, context.allocator());
-            return fail(s);
-        }
-    }
-    vkDestroyShaderModule(device, module, context.allocator());
     return p;
+}
+
+Status ensure_variant(Context& context, ComputePipeline& p, std::uint32_t variant) {
+    if (variant >= layout::PIPELINE_VARIANTS) return Error{"unknown pipeline variant"};
+    if (p.pipelines[variant]) return success();
+    const std::uint32_t constants[2] = {variant % layout::MODE_COUNT, variant / layout::MODE_COUNT};
+    const VkSpecializationMapEntry entries[2] = {{layout::SPEC_MODE, 0, sizeof(std::uint32_t)},
+                                                 {layout::SPEC_GRADIENTS, 4, sizeof(std::uint32_t)}};
+    VkSpecializationInfo spec{2, entries, sizeof(constants), constants};
+    VkComputePipelineCreateInfo info{};
+    info.sType = VK_STRUCTURE_TYPE_COMPUTE_PIPELINE_CREATE_INFO;
+    info.stage.sType = VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO;
+    info.stage.stage = VK_SHADER_STAGE_COMPUTE_BIT;
+    info.stage.module = p.module;
+    info.stage.pName = "main";
+    info.stage.pSpecializationInfo = &spec;
+    info.layout = p.layout;
+    return vk_check(vkCreateComputePipelines(context.device(), context.pipeline_cache(), 1, &info,
+                                             context.allocator(), &p.pipelines[variant]),
+                    "vkCreateComputePipelines");
 }
 
 void destroy_compute_pipeline(Context& context, ComputePipeline& p) {
@@ -79,6 +77,8 @@ void destroy_compute_pipeline(Context& context, ComputePipeline& p) {
         if (pipeline) vkDestroyPipeline(device, pipeline, context.allocator());
         pipeline = VK_NULL_HANDLE;
     }
+    if (p.module) vkDestroyShaderModule(device, p.module, context.allocator());
+    p.module = VK_NULL_HANDLE;
     if (p.layout) vkDestroyPipelineLayout(device, p.layout, context.allocator());
     if (p.set_layout) vkDestroyDescriptorSetLayout(device, p.set_layout, context.allocator());
     p.layout = VK_NULL_HANDLE;

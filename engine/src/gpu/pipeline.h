@@ -1,4 +1,5 @@
-// Compute pipelines from the SPIR-V compiled at build time, specialised by reconstruction mode.
+// Compute pipelines from the SPIR-V compiled at build time, specialised by reconstruction mode
+// and gradient format (layout.h: SPEC_MODE, SPEC_GRADIENTS).
 #pragma once
 
 #include <cstddef>
@@ -15,14 +16,24 @@ namespace vkadf {
 struct ComputePipeline {
     VkDescriptorSetLayout set_layout = VK_NULL_HANDLE;
     VkPipelineLayout layout = VK_NULL_HANDLE;
-    VkPipeline pipelines[layout::MODE_COUNT] = {};  // indexed by Mode
+    VkShaderModule module = VK_NULL_HANDLE;
+    VkPipeline pipelines[layout::PIPELINE_VARIANTS] = {};  // pipeline_variant(); made on demand
 };
 
-// One pipeline per mode from one shader. `bindings` are the descriptor types of bindings 0..N-1.
+// The pipeline an uploaded ADF is traced or probed with.
+inline std::uint32_t pipeline_variant(const GpuAdf& adf) {
+    return std::uint32_t(adf.mode) + layout::MODE_COUNT * std::uint32_t(adf.gradients);
+}
+
+// The layouts and shader module of one shader; its pipelines are made by ensure_variant, the
+// first time an ADF of that variant is bound (llvmpipe compiles each for a while and keeps
+// the code, so only the variants in use are made). `bindings` are the descriptor types of
+// bindings 0..N-1.
 Result<ComputePipeline> create_compute_pipeline(Context& context, const std::uint32_t* spirv,
                                                 std::size_t spirv_bytes,
                                                 const std::vector<VkDescriptorType>& bindings,
                                                 std::uint32_t push_constant_bytes);
+Status ensure_variant(Context& context, ComputePipeline& pipeline, std::uint32_t variant);
 void destroy_compute_pipeline(Context& context, ComputePipeline& pipeline);
 
 }  // namespace vkadf

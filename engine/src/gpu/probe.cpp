@@ -14,15 +14,15 @@ namespace L = layout;
 Result<ProbeResults> probe_field(Context& context, const GpuAdf& adf, const std::vector<glm::vec3>& points) {
     if (points.empty()) return ProbeResults{};
     VkDevice device = context.device();
-    const std::vector<VkDescriptorType> types = {
-        VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
-        VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
-        VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER};
+    const std::vector<VkDescriptorType> types(6, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER);
     auto pipeline = create_compute_pipeline(context, probe_comp_spirv, sizeof(probe_comp_spirv), types,
                                             sizeof(L::ProbeParams));
     if (!pipeline) return pipeline.error();
     ComputePipeline p = pipeline.value();
-    VkSampler sampler = VK_NULL_HANDLE;
+    if (Status s = ensure_variant(context, p, pipeline_variant(adf)); !s) {
+        destroy_compute_pipeline(context, p);
+        return s.error();
+    }
     VkDescriptorPool pool = VK_NULL_HANDLE;
     HostBuffer input, output, nodes;
     auto cleanup = [&] {
@@ -30,7 +30,6 @@ Result<ProbeResults> probe_field(Context& context, const GpuAdf& adf, const std:
         destroy_host_buffer(context, output);
         destroy_host_buffer(context, nodes);
         if (pool) vkDestroyDescriptorPool(device, pool, context.allocator());
-        destroy_sampler(context, sampler);
         destroy_compute_pipeline(context, p);
     };
     auto fail = [&](const Status& s) -> Result<ProbeResults> {
@@ -45,20 +44,17 @@ Result<ProbeResults> probe_field(Context& context, const GpuAdf& adf, const std:
     auto out = create_host_buffer(context, n * 16, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, "probe results");
     if (!out) return fail(out.error());
     output = out.value();
-    auto leaf = create_host_buffer(context, n * 4, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, "probe leaves");
+    auto leaf = create_host_buffer(context, n * 16, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, "probe leaves");
     if (!leaf) return fail(leaf.error());
     nodes = leaf.value();
     auto* dst = static_cast<glm::vec4*>(input.mapped);
     for (std::size_t i = 0; i < points.size(); ++i) dst[i] = glm::vec4(points[i], 1.0f);
 
-    auto s = create_nearest_sampler(context);
-    if (!s) return fail(s.error());
-    sampler = s.value();
-    VkDescriptorPoolSize sizes[] = {{VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 5}, {VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 1}};
+    VkDescriptorPoolSize sizes[] = {{VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 6}};
     VkDescriptorPoolCreateInfo pool_info{};
     pool_info.sType = VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO;
     pool_info.maxSets = 1;
-    pool_info.poolSizeCount = 2;
+    pool_info.poolSizeCount = 1;
     pool_info.pPoolSizes = sizes;
     if (Status st = vk_check(vkCreateDescriptorPool(device, &pool_info, context.allocator(), &pool), "probe pool"); !st)
         return fail(st);
@@ -70,35 +66,30 @@ Result<ProbeResults> probe_field(Context& context, const GpuAdf& adf, const std:
     VkDescriptorSet set = VK_NULL_HANDLE;
     if (Status st = vk_check(vkAllocateDescriptorSets(device, &alloc, &set), "probe set"); !st) return fail(st);
 
-    VkDescriptorBufferInfo buffers[5] = {{adf.nodes.buffer, 0, VK_WHOLE_SIZE},
-                                         {adf.leaves.buffer, 0, VK_WHOLE_SIZE},
+    VkDescriptorBufferInfo buffers[6] = {{adf.nodes.buffer, 0, VK_WHOLE_SIZE},
+                                         {adf.buckets.buffer, 0, VK_WHOLE_SIZE},
+                                         {adf.corners.buffer, 0, VK_WHOLE_SIZE},
                                          {input.buffer.buffer, 0, VK_WHOLE_SIZE},
                                          {output.buffer.buffer, 0, VK_WHOLE_SIZE},
                                          {nodes.buffer.buffer, 0, VK_WHOLE_SIZE}};
-    VkDescriptorImageInfo corners{sampler, adf.corners.view, VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL};
-    const std::uint32_t buffer_bindings[5] = {L::BINDING_NODES, L::BINDING_LEAVES, L::BINDING_PROBE_POINTS,
-                                              L::BINDING_PROBE_RESULTS, L::BINDING_PROBE_NODES};
+    const std::uint32_t buffer_bindings[6] = {L::BINDING_NODES,        L::BINDING_BUCKETS,       L::BINDING_CORNERS,
+                                              L::BINDING_PROBE_POINTS, L::BINDING_PROBE_RESULTS, L::BINDING_PROBE_CELLS};
     VkWriteDescriptorSet writes[6] = {};
     for (int i = 0; i < 6; ++i) {
         writes[i].sType = VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET;
         writes[i].dstSet = set;
         writes[i].descriptorCount = 1;
-    }
-    for (int i = 0; i < 5; ++i) {
         writes[i].dstBinding = buffer_bindings[i];
         writes[i].descriptorType = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
         writes[i].pBufferInfo = &buffers[i];
     }
-    writes[5].dstBinding = L::BINDING_CORNERS;
-    writes[5].descriptorType = VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER;
-    writes[5].pImageInfo = &corners;
     vkUpdateDescriptorSets(device, 6, writes, 0, nullptr);
 
     L::ProbeParams params{};
     params.root = glm::vec4(glm::vec3(adf.root_min), float(adf.root_size));
     params.count = glm::uvec4(std::uint32_t(n), 0, 0, 0);
     Status run = context.submit_and_wait([&](VkCommandBuffer cmd) {
-        vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, p.pipelines[std::uint32_t(adf.mode)]);
+        vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, p.pipelines[pipeline_variant(adf)]);
         vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, p.layout, 0, 1, &set, 0, nullptr);
         vkCmdPushConstants(cmd, p.layout, VK_SHADER_STAGE_COMPUTE_BIT, 0, sizeof(params), &params);
         vkCmdDispatch(cmd, std::uint32_t((n + L::PROBE_WORKGROUP - 1) / L::PROBE_WORKGROUP), 1, 1);
@@ -109,9 +100,9 @@ Result<ProbeResults> probe_field(Context& context, const GpuAdf& adf, const std:
     if (!run) return fail(run);
     ProbeResults results;
     results.values.resize(n);
-    results.leaf_nodes.resize(n);
+    results.leaf_cells.resize(n);
     std::memcpy(results.values.data(), output.mapped, n * 16);
-    std::memcpy(results.leaf_nodes.data(), nodes.mapped, n * 4);
+    std::memcpy(results.leaf_cells.data(), nodes.mapped, n * 16);
     cleanup();
     return results;
 }

@@ -13,7 +13,7 @@ namespace vkadf {
 
 struct ProbeResults {
     std::vector<glm::vec4> values;         // world distance, gradient
-    std::vector<std::uint32_t> leaf_nodes; // node index of the leaf each point fell in
+    std::vector<glm::uvec4> leaf_cells;    // level and integer cell position of each point's leaf
 };
 
 Result<ProbeResults> probe_field(Context& context, const GpuAdf& adf, const std::vector<glm::vec3>& points);

@@ -19,14 +19,12 @@ struct Tracer::Impl {
     Context* context = nullptr;
     ComputePipeline pipeline;
     VkDescriptorPool pool = VK_NULL_HANDLE;
-    VkSampler sampler = VK_NULL_HANDLE;
     // 1x1 stand-ins for optional targets the host does not provide (in GENERAL layout).
     GpuImage placeholder_r32f, placeholder_rgba32f, placeholder_r32ui;
     ~Impl() {
         if (!context) return;
         VkDevice device = context->device();
         if (pool) vkDestroyDescriptorPool(device, pool, context->allocator());
-        destroy_sampler(*context, sampler);
         destroy_compute_pipeline(*context, pipeline);
         for (GpuImage* image : {&placeholder_r32f, &placeholder_rgba32f, &placeholder_r32ui})
             destroy_image(*context, *image);
@@ -56,17 +54,13 @@ Result<std::unique_ptr<Tracer>> Tracer::create(Context& context) {
     impl->context = &context;
     const std::vector<VkDescriptorType> bindings = {
         VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
-        VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, VK_DESCRIPTOR_TYPE_STORAGE_IMAGE,
+        VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_IMAGE,
         VK_DESCRIPTOR_TYPE_STORAGE_IMAGE, VK_DESCRIPTOR_TYPE_STORAGE_IMAGE,
         VK_DESCRIPTOR_TYPE_STORAGE_IMAGE, VK_DESCRIPTOR_TYPE_STORAGE_IMAGE};
     auto pipeline = create_compute_pipeline(context, trace_comp_spirv, sizeof(trace_comp_spirv), bindings,
                                             sizeof(L::TraceParams));
     if (!pipeline) return Error{"cannot create the tracer: " + pipeline.message()};
     impl->pipeline = pipeline.value();
-
-    auto sampler = create_nearest_sampler(context);
-    if (!sampler) return sampler.error();
-    impl->sampler = sampler.value();
 
     struct Placeholder {
         GpuImage* image;
@@ -88,15 +82,14 @@ Result<std::unique_ptr<Tracer>> Tracer::create(Context& context) {
         return s.error();
 
     VkDescriptorPoolSize sizes[] = {
-        {VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 2 * kMaxBindings},
-        {VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, kMaxBindings},
+        {VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 3 * kMaxBindings},
         {VK_DESCRIPTOR_TYPE_STORAGE_IMAGE, 5 * kMaxBindings},
     };
     VkDescriptorPoolCreateInfo pool_info{};
     pool_info.sType = VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO;
     pool_info.flags = VK_DESCRIPTOR_POOL_CREATE_FREE_DESCRIPTOR_SET_BIT;
     pool_info.maxSets = kMaxBindings;
-    pool_info.poolSizeCount = 3;
+    pool_info.poolSizeCount = 2;
     pool_info.pPoolSizes = sizes;
     if (Status s = vk_check(vkCreateDescriptorPool(context.device(), &pool_info, context.allocator(), &impl->pool),
                             "vkCreateDescriptorPool (tracer)");
@@ -106,9 +99,11 @@ Result<std::unique_ptr<Tracer>> Tracer::create(Context& context) {
 }
 
 Result<TraceBinding> Tracer::bind(const GpuAdf& adf, const TraceTargets& targets) {
-    if (!adf.nodes.buffer || !adf.leaves.buffer || !adf.corners.view)
+    if (!adf.nodes.buffer || !adf.buckets.buffer || !adf.corners.buffer)
         return Error{"cannot bind an ADF that is not uploaded"};
     if (!targets.colour) return Error{"the colour target needs an image view"};
+    if (Status s = ensure_variant(*impl_->context, impl_->pipeline, pipeline_variant(adf)); !s)
+        return Error{"cannot create the tracer pipeline for this ADF: " + s.message()};
     if (targets.width == 0 || targets.height == 0 || targets.width > kMaxImageSide || targets.height > kMaxImageSide)
         return Error{"trace targets must be 1.." + std::to_string(kMaxImageSide) + " pixels on each side"};
     VkDevice device = impl_->context->device();
@@ -124,8 +119,8 @@ Result<TraceBinding> Tracer::bind(const GpuAdf& adf, const TraceTargets& targets
         return s.error();
 
     VkDescriptorBufferInfo nodes{adf.nodes.buffer, 0, VK_WHOLE_SIZE};
-    VkDescriptorBufferInfo leaves{adf.leaves.buffer, 0, VK_WHOLE_SIZE};
-    VkDescriptorImageInfo corners{impl_->sampler, adf.corners.view, VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL};
+    VkDescriptorBufferInfo buckets{adf.buckets.buffer, 0, VK_WHOLE_SIZE};
+    VkDescriptorBufferInfo corners{adf.corners.buffer, 0, VK_WHOLE_SIZE};
     auto or_placeholder = [](VkImageView view, const GpuImage& placeholder) {
         return view ? view : placeholder.view;
     };
@@ -144,10 +139,11 @@ Result<TraceBinding> Tracer::bind(const GpuAdf& adf, const TraceTargets& targets
     }
     writes[L::BINDING_NODES].descriptorType = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
     writes[L::BINDING_NODES].pBufferInfo = &nodes;
-    writes[L::BINDING_LEAVES].descriptorType = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
-    writes[L::BINDING_LEAVES].pBufferInfo = &leaves;
-    writes[L::BINDING_CORNERS].descriptorType = VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER;
-    writes[L::BINDING_CORNERS].pImageInfo = &corners;
+    writes[L::BINDING_BUCKETS].descriptorType = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
+    writes[L::BINDING_BUCKETS].pBufferInfo = &buckets;
+    writes[L::BINDING_CORNERS].descriptorType = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
+    writes[L::BINDING_CORNERS].pImageInfo = nullptr;
+    writes[L::BINDING_CORNERS].pBufferInfo = &corners;
     for (std::uint32_t i = 0; i < 5; ++i) {
         writes[L::BINDING_COLOUR + i].descriptorType = VK_DESCRIPTOR_TYPE_STORAGE_IMAGE;
         writes[L::BINDING_COLOUR + i].pImageInfo = &images[i];
@@ -269,7 +265,9 @@ Status Tracer::record(VkCommandBuffer cmd, const TraceBinding& binding, const Gp
     params.size = glm::uvec4(binding.width, binding.height, options.max_steps | (std::uint32_t(options.view) << 16),
                              outputs | (adf.max_level << 8));
 
-    vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, impl_->pipeline.pipelines[std::uint32_t(adf.mode)]);
+    VkPipeline pipeline = impl_->pipeline.pipelines[pipeline_variant(adf)];
+    if (!pipeline) return Error{"the trace binding was made by another tracer (bind the ADF with this one)"};
+    vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, pipeline);
     vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, impl_->pipeline.layout, 0, 1, &binding.set, 0,
                             nullptr);
     vkCmdPushConstants(cmd, impl_->pipeline.layout, VK_SHADER_STAGE_COMPUTE_BIT, 0, sizeof(params), &params);

@@ -1,0 +1,354 @@
+// The GPU's form of an ADF (gpu_layout.h). Two steps:
+//  1. The octree loses its leaves: every internal node keeps the kinds of its 8 children and
+//     the index of its first internal child. A leaf is then known by its position alone.
+//  2. The corners of surface leaves go into a perfect hash keyed by position (hash and
+//     displace: keys are grouped into buckets by one hash; each bucket gets the first 16-bit
+//     seed for which a second hash sends all its keys to free slots; the largest buckets go
+//     first, while the table is empty). This replaces 8 corner indices per leaf (32 bytes)
+//     by about 0.5 bytes of seeds per corner plus the few free slots.
+#include "format/gpu_layout.h"
+
+#include <algorithm>
+#include <cstring>
+#include <numeric>
+#include <string>
+#include <unordered_map>
+
+#include <glm/gtc/packing.hpp>
+
+namespace vkadf {
+
+namespace L = layout;
+
+namespace {
+
+constexpr std::uint32_t kSeedCount = 1u << 16;
+constexpr double kKeysPerBucket = 4.0;
+
+// uints per slot, times 2 (a trilinear slot is half a uint): layout.h, "Corner samples".
+std::uint32_t words_per_slot_x2(Mode mode, Gradients gradients) { return bytes_per_corner(mode, gradients) / 2; }
+
+std::uint32_t kind_of(std::uint32_t word) {
+    switch (word >> L::NODE_TYPE_SHIFT) {
+        case L::NODE_INTERNAL: return L::KIND_INTERNAL;
+        case L::NODE_LEAF_SURFACE: return L::KIND_SURFACE;
+        default: return L::KIND_EMPTY;
+    }
+}
+
+struct Key {
+    std::uint32_t x, y, z;
+    std::uint64_t packed() const { return x | (std::uint64_t(y) << 13) | (std::uint64_t(z) << 26); }
+};
+
+// The perfect hash of `keys` into `slot_count` slots; false if some bucket finds no seed.
+bool build_hash(const std::vector<Key>& keys, std::uint32_t bucket_count, std::uint32_t slot_count,
+                std::vector<std::uint32_t>& seeds, std::vector<std::uint32_t>& slot_of_key) {
+    const std::size_t n = keys.size();
+    std::vector<std::uint32_t> bucket_of(n), bucket_size(bucket_count, 0);
+    for (std::size_t i = 0; i < n; ++i) {
+        bucket_of[i] = L::reduce_range(L::corner_hash(keys[i].x, keys[i].y, keys[i].z, 0u), bucket_count);
+        ++bucket_size[bucket_of[i]];
+    }
+    // Keys grouped by bucket (counting sort), buckets ordered largest first.
+    std::vector<std::uint32_t> start(bucket_count + 1, 0);
+    for (std::uint32_t b = 0; b < bucket_count; ++b) start[b + 1] = start[b] + bucket_size[b];
+    std::vector<std::uint32_t> members(n), fill(start.begin(), start.end() - 1);
+    for (std::size_t i = 0; i < n; ++i) members[fill[bucket_of[i]]++] = std::uint32_t(i);
+    std::vector<std::uint32_t> order(bucket_count);
+    std::iota(order.begin(), order.end(), 0u);
+    std::stable_sort(order.begin(), order.end(),
+                     [&](std::uint32_t a, std::uint32_t b) { return bucket_size[a] > bucket_size[b]; });
+
+    seeds.assign(bucket_count, 0);
+    slot_of_key.assign(n, 0);
+    std::vector<std::uint8_t> taken(slot_count, 0);
+    std::vector<std::uint32_t> slots;
+    for (std::uint32_t b : order) {
+        if (bucket_size[b] == 0) break;
+        bool placed = false;
+        for (std::uint32_t seed = 0; seed < kSeedCount && !placed; ++seed) {
+            slots.clear();
+            placed = true;
+            for (std::uint32_t m = start[b]; m < start[b + 1]; ++m) {
+                const Key& k = keys[members[m]];
+                const std::uint32_t s = L::reduce_range(L::corner_hash(k.x, k.y, k.z, seed + 1u), slot_count);
+                if (taken[s] || std::find(slots.begin(), slots.end(), s) != slots.end()) {
+                    placed = false;
+                    break;
+                }
+                slots.push_back(s);
+            }
+            if (placed) {
+                seeds[b] = seed;
+                for (std::uint32_t m = start[b]; m < start[b + 1]; ++m) {
+                    const std::uint32_t s = slots[m - start[b]];
+                    taken[s] = 1;
+                    slot_of_key[members[m]] = s;
+                }
+            }
+        }
+        if (!placed) return false;
+    }
+    return true;
+}
+
+std::uint32_t pack_half(float value) { return glm::packHalf1x16(value); }
+
+}  // namespace
+
+float round_to_fp16(float value) {
+    return glm::unpackHalf1x16(glm::packHalf1x16(glm::clamp(value, -65504.0f, 65504.0f)));
+}
+
+glm::vec2 unpack_octahedral(std::uint32_t code) {
+    // As GLSL's unpackSnorm4x8 on bytes 2 and 3 of the slot word.
+    const float u = float(std::int8_t(code & 0xFFu)), v = float(std::int8_t((code >> 8) & 0xFFu));
+    return glm::clamp(glm::vec2(u, v) / L::OCT_STEPS, -1.0f, 1.0f);
+}
+
+glm::vec3 decode_octahedral(std::uint32_t code) { return L::decode_octahedral(unpack_octahedral(code)); }
+
+std::uint16_t encode_octahedral(glm::vec3 n) {
+    const glm::vec3 original = n;
+    const float l1 = std::abs(n.x) + std::abs(n.y) + std::abs(n.z);
+    if (!(l1 > 0.0f)) return 0;  // no direction: +z
+    n /= l1;
+    const glm::vec3 unit = glm::normalize(n);
+    // The best of the 4 codes around the folded point (Cigolle et al. 2014, "precise"
+    // octahedral encoding); a code whose decoding is `original` exactly wins, so quantizing
+    // a quantized gradient gives it back unchanged.
+    std::uint16_t best = 0;
+    float best_dot = -2.0f;
+    bool exact = false;
+    auto consider = [&](glm::vec2 p) {
+        const glm::vec2 q = glm::clamp(p, -1.0f, 1.0f) * L::OCT_STEPS;
+        for (int dy = 0; dy < 2 && !exact; ++dy)
+            for (int dx = 0; dx < 2 && !exact; ++dx) {
+                const int u = std::clamp(int(std::floor(q.x)) + dx, -127, 127);
+                const int v = std::clamp(int(std::floor(q.y)) + dy, -127, 127);
+                const std::uint16_t code = std::uint16_t((u & 0xFF) | ((v & 0xFF) << 8));
+                const glm::vec3 decoded = decode_octahedral(code);
+                const float d = glm::dot(decoded, unit);
+                exact = decoded == original;
+                if (exact || d > best_dot) best_dot = d, best = code;
+            }
+    };
+    auto fold = [&](float sx, float sy) {
+        return glm::vec2((1.0f - std::abs(n.y)) * sx, (1.0f - std::abs(n.x)) * sy);
+    };
+    if (n.z >= 0.0f) {
+        consider(glm::vec2(n.x, n.y));
+    } else {
+        const float sx = n.x >= 0.0f ? 1.0f : -1.0f, sy = n.y >= 0.0f ? 1.0f : -1.0f;
+        consider(fold(sx, sy));
+        // The lower half folds by the signs of x and y: where one is almost 0, the code
+        // across the fold decodes to nearly the same vector and may be the one that was stored.
+        const bool x_zero = std::abs(n.x) < 1e-5f, y_zero = std::abs(n.y) < 1e-5f;
+        if (x_zero) consider(fold(-sx, sy));
+        if (y_zero) consider(fold(sx, -sy));
+        if (x_zero && y_zero) consider(fold(-sx, -sy));
+    }
+    return best;
+}
+
+void quantize_corner(Mode mode, Gradients gradients, float* v) {
+    const std::uint32_t n = values_per_corner(mode);
+    const bool octahedral = mode != Mode::trilinear && gradients == Gradients::oct16;
+    for (std::uint32_t i = 0; i < n; ++i)
+        if (!(octahedral && i >= 1 && i <= 3)) v[i] = round_to_fp16(v[i]);
+    if (!octahedral) return;
+    const glm::vec3 g = decode_octahedral(encode_octahedral(glm::vec3(v[1], v[2], v[3])));
+    v[1] = g.x, v[2] = g.y, v[3] = g.z;
+}
+
+void quantize_corners(Adf& adf) {
+    const std::uint32_t n = values_per_corner(adf.mode);
+    for (std::size_t i = 0; i + n <= adf.corner_values.size(); i += n)
+        quantize_corner(adf.mode, adf.gradients, &adf.corner_values[i]);
+}
+
+Result<GpuLayout> encode_gpu_layout(const Adf& adf) {
+    GpuLayout gpu;
+    const std::size_t count = adf.nodes.size();
+
+    // 1. Positions of all nodes (breadth-first, so a parent is always done before its children)
+    // and the rank of each internal node among internal nodes.
+    std::vector<std::uint8_t> level(count, 0);
+    std::vector<glm::uvec3> cell(count, glm::uvec3(0));
+    std::vector<std::uint32_t> rank(count, 0);
+    std::uint32_t internal = 0;
+    for (std::size_t i = 0; i < count; ++i) {
+        const std::uint32_t word = adf.nodes[i];
+        if (kind_of(word) != L::KIND_INTERNAL) continue;
+        rank[i] = internal++;
+        const std::uint32_t first = word & L::NODE_PAYLOAD_MASK;
+        for (std::uint32_t c = 0; c < 8; ++c) {
+            level[first + c] = std::uint8_t(level[i] + 1);
+            cell[first + c] = 2u * cell[i] + glm::uvec3(c & 1u, (c >> 1) & 1u, (c >> 2) & 1u);
+        }
+    }
+    gpu.nodes.reserve(internal);
+    for (std::size_t i = 0; i < count; ++i) {
+        const std::uint32_t word = adf.nodes[i];
+        if (kind_of(word) != L::KIND_INTERNAL) continue;
+        const std::uint32_t first = word & L::NODE_PAYLOAD_MASK;
+        glm::uvec2 node(0u, 0u);
+        bool any_internal = false;
+        for (std::uint32_t c = 0; c < 8; ++c) {
+            const std::uint32_t kind = kind_of(adf.nodes[first + c]);
+            node.x |= kind << (2 * c);
+            if (kind == L::KIND_INTERNAL && !any_internal) node.y = rank[first + c], any_internal = true;
+        }
+        gpu.nodes.push_back(node);
+    }
+
+    // 2. The corners of surface leaves, by position on the MAX_LEVEL grid.
+    const std::uint32_t per_corner = values_per_corner(adf.mode);
+    std::vector<Key> keys;
+    std::vector<std::uint32_t> key_corner;  // corner index of each key
+    std::unordered_map<std::uint64_t, std::uint32_t> key_index;
+    for (std::size_t i = 0; i < count; ++i) {
+        const std::uint32_t word = adf.nodes[i];
+        if (kind_of(word) != L::KIND_SURFACE) continue;
+        const std::uint32_t leaf = word & L::NODE_PAYLOAD_MASK;
+        const std::uint32_t shift = L::MAX_LEVEL - level[i];
+        for (std::uint32_t c = 0; c < 8; ++c) {
+            const glm::uvec3 p = (cell[i] + glm::uvec3(c & 1u, (c >> 1) & 1u, (c >> 2) & 1u)) << shift;
+            const Key key{p.x, p.y, p.z};
+            const std::uint32_t corner = adf.leaf_corners[8 * std::size_t(leaf) + c];
+            auto [it, inserted] = key_index.try_emplace(key.packed(), std::uint32_t(keys.size()));
+            if (inserted) {
+                keys.push_back(key);
+                key_corner.push_back(corner);
+            } else if (key_corner[it->second] != corner &&
+                       !std::equal(&adf.corner_values[std::size_t(corner) * per_corner],
+                                   &adf.corner_values[std::size_t(corner + 1) * per_corner],
+                                   &adf.corner_values[std::size_t(key_corner[it->second]) * per_corner])) {
+                return Error{"cannot put the ADF on the GPU: two leaves give different values to the corner at (" +
+                             std::to_string(p.x) + ", " + std::to_string(p.y) + ", " + std::to_string(p.z) +
+                             ") of the level-" + std::to_string(L::MAX_LEVEL) + " grid; corners must be shared"};
+            }
+        }
+    }
+    gpu.surface_corners = keys.size();
+
+    // 3. The hash: a full table first, a little emptier on each failure.
+    const std::size_t n = std::max<std::size_t>(keys.size(), 1);
+    const std::uint32_t bucket_count = std::uint32_t(std::max<double>(1.0, std::ceil(double(n) / kKeysPerBucket)));
+    std::vector<std::uint32_t> seeds, slot_of_key;
+    std::uint32_t slot_count = 0;
+    bool found = false;
+    for (double load : {0.98, 0.95, 0.9, 0.8, 0.6}) {
+        slot_count = std::uint32_t(std::ceil(double(n) / load)) + 1;
+        if (build_hash(keys, bucket_count, slot_count, seeds, slot_of_key)) {
+            found = true;
+            break;
+        }
+    }
+    if (!found) return Error{"cannot put the ADF on the GPU: no perfect hash of its corners was found"};
+
+    gpu.header.tree = glm::uvec4(kind_of(adf.nodes[0]), internal, adf.max_level, std::uint32_t(adf.mode));
+    gpu.header.hash = glm::uvec4(bucket_count, slot_count, std::uint32_t(adf.gradients), 0u);
+    gpu.buckets.assign((bucket_count + 1) / 2, 0u);
+    for (std::uint32_t b = 0; b < bucket_count; ++b) gpu.buckets[b / 2] |= seeds[b] << (16 * (b & 1u));
+
+    // 4. The slots, quantized (layout.h: "Corner samples").
+    const std::uint32_t x2 = words_per_slot_x2(adf.mode, adf.gradients);
+    const bool fp16 = adf.gradients == Gradients::fp16;
+    gpu.corners.assign((std::size_t(slot_count) * x2 + 1) / 2, 0u);
+    std::vector<float> v(per_corner);
+    for (std::size_t k = 0; k < keys.size(); ++k) {
+        std::copy_n(&adf.corner_values[std::size_t(key_corner[k]) * per_corner], per_corner, v.data());
+        quantize_corner(adf.mode, adf.gradients, v.data());
+        const std::uint32_t s = slot_of_key[k];
+        if (adf.mode == Mode::trilinear) {
+            gpu.corners[s / 2] |= pack_half(v[0]) << (16 * (s & 1u));
+            continue;
+        }
+        std::uint32_t* w = &gpu.corners[std::size_t(s) * x2 / 2];
+        if (fp16) {
+            *w++ = pack_half(v[0]) | (pack_half(v[1]) << 16);
+            *w++ = pack_half(v[2]) | (pack_half(v[3]) << 16);
+        } else {
+            *w++ = pack_half(v[0]) | (std::uint32_t(encode_octahedral({v[1], v[2], v[3]})) << 16);
+        }
+        if (adf.mode == Mode::tricubic) {
+            *w++ = pack_half(v[4]) | (pack_half(v[5]) << 16);
+            *w++ = pack_half(v[6]) | (pack_half(v[7]) << 16);
+        }
+    }
+    return gpu;
+}
+
+Status validate(const GpuLayout& gpu) {
+    auto fail = [](const std::string& what) { return Status(Error{"invalid GPU layout: " + what}); };
+    const glm::uvec4 tree = gpu.header.tree, hash = gpu.header.hash;
+    if (tree.x > L::KIND_INTERNAL) return fail("unknown root kind");
+    if (tree.y != gpu.nodes.size() || (tree.x == L::KIND_INTERNAL) != (tree.y > 0))
+        return fail("node count does not match the root");
+    if (tree.w >= L::MODE_COUNT) return fail("unknown mode");
+    if (hash.z > L::GRADIENTS_FP16) return fail("unknown gradient format");
+    for (std::size_t i = 0; i < gpu.nodes.size(); ++i) {
+        const glm::uvec2 node = gpu.nodes[i];
+        if (node.x > 0xFFFFu) return fail("node " + std::to_string(i) + " has unknown child kinds");
+        std::uint32_t internal = 0;
+        for (std::uint32_t c = 0; c < 8; ++c) {
+            const std::uint32_t kind = (node.x >> (2 * c)) & 3u;
+            if (kind > L::KIND_INTERNAL) return fail("node " + std::to_string(i) + " has an unknown child kind");
+            internal += kind == L::KIND_INTERNAL;
+        }
+        // Children strictly after the parent, so every descent moves forward and ends.
+        if (internal && (node.y <= i || std::size_t(node.y) + internal > gpu.nodes.size()))
+            return fail("node " + std::to_string(i) + " has children out of order or out of range");
+    }
+    if (hash.x == 0 || hash.y == 0) return fail("empty corner hash");
+    if (gpu.buckets.size() * 2 < hash.x) return fail("bucket buffer shorter than its bucket count");
+    const std::uint32_t x2 = words_per_slot_x2(Mode(tree.w), Gradients(hash.z));
+    if (gpu.corners.size() * 2 < std::size_t(hash.y) * x2) return fail("corner buffer shorter than its slots");
+    return success();
+}
+
+GpuLeaf gpu_find_leaf(const GpuLayout& gpu, glm::vec3 local) {
+    local = glm::clamp(local, glm::vec3(0.0f), glm::vec3(1.0f));
+    const std::uint32_t full = 1u << L::MAX_LEVEL;
+    const glm::uvec3 q = glm::min(glm::uvec3(local * float(full)), glm::uvec3(full - 1u));
+    std::uint32_t kind = gpu.header.tree.x, node = 0, level = 0;
+    for (; level < L::MAX_LEVEL && kind == L::KIND_INTERNAL; ++level) {
+        const std::uint32_t shift = L::MAX_LEVEL - 1 - level;
+        const std::uint32_t child = ((q.x >> shift) & 1u) | (((q.y >> shift) & 1u) << 1) | (((q.z >> shift) & 1u) << 2);
+        const glm::uvec2 n = gpu.nodes[node];
+        kind = (n.x >> (2 * child)) & 3u;
+        node = n.y + std::uint32_t(__builtin_popcount(n.x & L::KIND_INTERNAL_BITS & ((1u << (2 * child)) - 1u)));
+    }
+    return GpuLeaf{kind, level, q >> (L::MAX_LEVEL - level)};
+}
+
+std::uint32_t gpu_corner_slot(const GpuLayout& gpu, glm::uvec3 p) {
+    const std::uint32_t bucket = L::reduce_range(L::corner_hash(p.x, p.y, p.z, 0u), gpu.header.hash.x);
+    const std::uint32_t seed = (gpu.buckets[bucket >> 1] >> (16 * (bucket & 1u))) & 0xFFFFu;
+    return L::reduce_range(L::corner_hash(p.x, p.y, p.z, seed + 1u), gpu.header.hash.y);
+}
+
+void gpu_corner_values(const GpuLayout& gpu, std::uint32_t s, float* v) {
+    const Mode mode = Mode(gpu.header.tree.w);
+    const Gradients gradients = Gradients(gpu.header.hash.z);
+    auto half = [](std::uint32_t word, int which) { return glm::unpackHalf1x16(std::uint16_t(word >> (16 * which))); };
+    if (mode == Mode::trilinear) {
+        v[0] = half(gpu.corners[s / 2], int(s & 1u));
+        return;
+    }
+    const std::uint32_t* w = &gpu.corners[std::size_t(s) * words_per_slot_x2(mode, gradients) / 2];
+    if (gradients == Gradients::fp16) {
+        v[0] = half(w[0], 0), v[1] = half(w[0], 1), v[2] = half(w[1], 0), v[3] = half(w[1], 1);
+        w += 2;
+    } else {
+        v[0] = half(w[0], 0);
+        const glm::vec3 g = decode_octahedral(w[0] >> 16);
+        v[1] = g.x, v[2] = g.y, v[3] = g.z;
+        w += 1;
+    }
+    if (mode == Mode::tricubic) v[4] = half(w[0], 0), v[5] = half(w[0], 1), v[6] = half(w[1], 0), v[7] = half(w[1], 1);
+}
+
+}  // namespace vkadf

@@ -1,0 +1,58 @@
+// The ADF as the GPU holds it (shaders/layout.h: "The octree on the GPU", "Corner samples"):
+// internal nodes with their children's kinds, and the corner samples of surface leaves in a
+// perfect hash of their positions, quantized as the GPU stores them. upload_adf sends exactly
+// these arrays; the C++ descent and lookup here are what the tests hold against the octree.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include <glm/glm.hpp>
+
+#include "shaders/layout.h"
+#include "vkadf/adf.h"
+
+namespace vkadf {
+
+struct GpuLayout {
+    layout::AdfHeader header{};
+    std::vector<glm::uvec2> nodes;       // internal nodes, breadth-first
+    std::vector<std::uint32_t> buckets;  // two 16-bit seeds per word
+    std::vector<std::uint32_t> corners;  // the slots
+    std::size_t surface_corners = 0;     // distinct corner positions stored
+
+    std::size_t node_bytes() const { return sizeof(header) + nodes.size() * sizeof(glm::uvec2); }
+    std::size_t bucket_bytes() const { return buckets.size() * 4; }
+    std::size_t corner_bytes() const { return corners.size() * 4; }
+    std::size_t bytes() const { return node_bytes() + bucket_bytes() + corner_bytes(); }
+};
+
+// Fails (with a message) only if two corners at one position hold different values, which no
+// builder output does, or if no perfect hash is found.
+Result<GpuLayout> encode_gpu_layout(const Adf& adf);
+
+// Checks every index the shaders follow: node children after their parent and in range,
+// kinds known, the hash sizes non-zero and the buffers as long as they say. upload_adf runs it.
+Status validate(const GpuLayout& gpu);
+
+// The C++ mirror of shaders/adf.glsl. `local` in root units.
+struct GpuLeaf {
+    std::uint32_t kind = layout::KIND_EMPTY;
+    std::uint32_t level = 0;
+    glm::uvec3 cell{0};  // integer position at its level
+};
+GpuLeaf gpu_find_leaf(const GpuLayout& gpu, glm::vec3 local);
+std::uint32_t gpu_corner_slot(const GpuLayout& gpu, glm::uvec3 position);
+// The values of a slot as the shader decodes them (values_per_corner(mode) floats).
+void gpu_corner_values(const GpuLayout& gpu, std::uint32_t slot, float* values);
+
+// Quantization as the GPU stores corners.
+float round_to_fp16(float value);
+// Two signed bytes (u, v), -127..127 each: the nearest of the 4 codes around the direction.
+std::uint16_t encode_octahedral(glm::vec3 direction);
+glm::vec2 unpack_octahedral(std::uint32_t code);  // as GLSL's unpackSnorm4x8
+glm::vec3 decode_octahedral(std::uint32_t code);
+// Rounds the values of one corner (values_per_corner(mode) floats) to what the GPU decodes.
+void quantize_corner(Mode mode, Gradients gradients, float* values);
+
+}  // namespace vkadf

@@ -1,0 +1,168 @@
+// The GPU's form of the ADF (format/gpu_layout.h), checked on the CPU: the leafless octree
+// finds the same leaf as the reference octree, the corner hash is perfect and gives back
+// every corner of every surface leaf, and the quantization is what the builder promised.
+#include <cmath>
+#include <random>
+#include <set>
+
+#include <gtest/gtest.h>
+
+#include "analytic.h"
+#include "format/gpu_layout.h"
+#include "format/octree.h"
+#include "shaders/layout.h"
+#include "support.h"
+#include "vkadf/adf.h"
+#include "vkadf/reconstruct.h"
+
+namespace vkadf {
+namespace {
+
+Adf build_sphere(Mode mode, int level, double error, bool surface = true, Gradients gradients = Gradients::oct16) {
+    auto oracle = test::sphere_oracle(glm::dvec3(0.0), 0.4);
+    EXPECT_TRUE(oracle);
+    BuildParams params;
+    params.mode = mode;
+    params.max_level = level;
+    params.max_error = error;
+    params.surface = surface;
+    params.gradients = gradients;
+    auto adf = build_adf(*oracle, params);
+    EXPECT_TRUE(adf.ok()) << adf.message();
+    return std::move(adf.value());
+}
+
+std::uint32_t gpu_kind(std::uint32_t node_type) {
+    return node_type == layout::NODE_LEAF_SURFACE ? layout::KIND_SURFACE : layout::KIND_EMPTY;
+}
+
+}  // namespace
+
+TEST(GpuLayout, TheLeaflessOctreeFindsTheSameLeafEverywhere) {
+    for (bool surface : {true, false}) {
+        const Adf adf = build_sphere(Mode::pseudo_tricubic, 7, 1e-3, surface);
+        auto gpu = encode_gpu_layout(adf);
+        ASSERT_TRUE(gpu.ok()) << gpu.message();
+        ASSERT_TRUE(validate(*gpu).ok()) << validate(*gpu).message();
+        std::size_t internal = 0;
+        for (std::uint32_t word : adf.nodes) internal += (word >> layout::NODE_TYPE_SHIFT) == layout::NODE_INTERNAL;
+        EXPECT_EQ(gpu->nodes.size(), internal) << "only internal nodes are stored";
+        std::mt19937 rng(7);
+        std::uniform_real_distribution<float> u(0.0f, 1.0f);
+        for (int i = 0; i < 20000; ++i) {
+            const glm::vec3 local(u(rng), u(rng), u(rng));
+            const LeafLookup a = find_leaf(adf, local);
+            const GpuLeaf b = gpu_find_leaf(*gpu, local);
+            ASSERT_EQ(b.kind, gpu_kind(a.type));
+            ASSERT_EQ(int(b.level), a.level);
+            ASSERT_EQ(b.cell, a.cell);
+        }
+    }
+}
+
+TEST(GpuLayout, TheCornerHashIsPerfectAndGivesBackEveryCorner) {
+    for (Gradients gradients : {Gradients::oct16, Gradients::fp16})
+    for (Mode mode : {Mode::trilinear, Mode::pseudo_tricubic, Mode::tricubic, Mode::trilinear_normals}) {
+        const Adf adf = build_sphere(mode, 6, 1e-6, true, gradients);
+        auto gpu = encode_gpu_layout(adf);
+        ASSERT_TRUE(gpu.ok()) << gpu.message();
+        const std::uint32_t per_corner = values_per_corner(mode);
+        std::set<std::tuple<std::uint32_t, std::uint32_t, std::uint32_t>> positions;
+        std::set<std::uint32_t> slots;
+        std::mt19937 rng(3);
+        std::uniform_real_distribution<float> u(0.0f, 1.0f);
+        // Walk the surface leaves through points: each corner's slot decodes to its values.
+        for (int i = 0; i < 40000; ++i) {
+            const LeafLookup cell = find_leaf(adf, glm::vec3(u(rng), u(rng), u(rng)));
+            if (cell.type != layout::NODE_LEAF_SURFACE) continue;
+            const std::uint32_t shift = layout::MAX_LEVEL - std::uint32_t(cell.level);
+            for (std::uint32_t c = 0; c < 8; ++c) {
+                const glm::uvec3 p = (cell.cell + glm::uvec3(c & 1u, (c >> 1) & 1u, (c >> 2) & 1u)) << shift;
+                const std::uint32_t slot = gpu_corner_slot(*gpu, p);
+                ASSERT_LT(slot, gpu->header.hash.y);
+                if (positions.insert({p.x, p.y, p.z}).second) {
+                    EXPECT_TRUE(slots.insert(slot).second) << "two corners in one slot";
+                }
+                float v[8];
+                gpu_corner_values(*gpu, slot, v);
+                const float* expected = &adf.corner_values[std::size_t(adf.leaf_corners[8 * cell.leaf + c]) * per_corner];
+                for (std::uint32_t k = 0; k < per_corner; ++k)
+                    ASSERT_EQ(v[k], expected[k]) << to_string(mode) << " value " << k << ": the builder's values are the GPU's";
+            }
+        }
+        EXPECT_GT(positions.size(), 1000u);
+        EXPECT_LE(positions.size(), gpu->surface_corners);
+        // Memory: about one slot per corner, half a byte of seeds per corner, no leaf records.
+        EXPECT_LE(double(gpu->header.hash.y), 1.12 * double(gpu->surface_corners) + 2.0) << to_string(mode);
+        EXPECT_LE(double(gpu->bucket_bytes()), 0.6 * double(gpu->surface_corners) + 4.0);
+        std::printf("%-18s %s %zu corners in %u slots (load %.3f), %zu B nodes, %zu B seeds, %zu B corners\n",
+                    to_string(mode), to_string(gradients), gpu->surface_corners, gpu->header.hash.y,
+                    double(gpu->surface_corners) / gpu->header.hash.y, gpu->node_bytes(), gpu->bucket_bytes(),
+                    gpu->corner_bytes());
+    }
+}
+
+TEST(GpuLayout, CornersAtOnePositionMustAgree) {
+    // Two leaves side by side whose shared face corners hold different values: the GPU, which
+    // names corners by position, cannot hold that ADF, and says so instead of picking one.
+    Adf adf;
+    adf.mode = Mode::trilinear;
+    adf.max_level = 1;
+    adf.max_error = 1e-3;
+    adf.nodes.push_back(layout::NODE_INTERNAL << layout::NODE_TYPE_SHIFT | 1u);
+    for (std::uint32_t c = 0; c < 8; ++c) adf.nodes.push_back(layout::NODE_LEAF_SURFACE << layout::NODE_TYPE_SHIFT | c);
+    for (std::uint32_t leaf = 0; leaf < 8; ++leaf)
+        for (std::uint32_t c = 0; c < 8; ++c) adf.leaf_corners.push_back(8 * leaf + c);
+    for (std::uint32_t i = 0; i < 64; ++i) adf.corner_values.push_back(0.01f * float(i));
+    ASSERT_TRUE(validate(adf).ok());
+    auto gpu = encode_gpu_layout(adf);
+    ASSERT_FALSE(gpu.ok());
+    EXPECT_NE(gpu.message().find("corners must be shared"), std::string::npos) << gpu.message();
+    // The same values at shared positions are fine.
+    for (float& v : adf.corner_values) v = 0.25f;
+    EXPECT_TRUE(encode_gpu_layout(adf).ok());
+}
+
+TEST(GpuLayout, OctahedralCodesRoundTripAndBoundTheAngle) {
+    // Every code decodes to a unit vector that encodes back to the same code, so quantizing
+    // twice changes nothing (the builder quantizes, and so does the upload).
+    for (int v = -127; v <= 127; ++v)
+        for (int u = -127; u <= 127; ++u) {
+            const std::uint16_t code = std::uint16_t((u & 0xFF) | ((v & 0xFF) << 8));
+            const glm::vec3 n = decode_octahedral(code);
+            ASSERT_NEAR(glm::length(n), 1.0f, 1e-6f);
+            const std::uint16_t again = encode_octahedral(n);
+            if (again != code) {
+                // Codes on the octahedron's folded edges name the same vector twice.
+                ASSERT_GT(glm::dot(decode_octahedral(again), n), 1.0f - 1e-6f) << u << " " << v;
+            }
+        }
+    // Axis directions, common on CAD meshes, are exact.
+    for (glm::vec3 axis : {glm::vec3(1, 0, 0), glm::vec3(0, -1, 0), glm::vec3(0, 0, 1), glm::vec3(0, 0, -1)})
+        EXPECT_EQ(decode_octahedral(encode_octahedral(axis)), axis);
+    std::mt19937 rng(11);
+    std::normal_distribution<float> g(0.0f, 1.0f);
+    double worst = 0.0, sum = 0.0;
+    const int count = 200000;
+    for (int i = 0; i < count; ++i) {
+        const glm::vec3 n = glm::normalize(glm::vec3(g(rng), g(rng), g(rng)));
+        const glm::vec3 q = decode_octahedral(encode_octahedral(n));
+        const double angle = std::acos(std::min(1.0, double(glm::dot(n, q)))) * 180.0 / M_PI;
+        worst = std::max(worst, angle);
+        sum += angle;
+    }
+    std::printf("octahedral 8+8 bits: mean %.3f deg, max %.3f deg\n", sum / count, worst);
+    EXPECT_LT(worst, 0.7);
+    EXPECT_LT(sum / count, 0.35);
+}
+
+TEST(GpuLayout, QuantizingTwiceChangesNothing) {
+    for (Gradients gradients : {Gradients::oct16, Gradients::fp16}) {
+        const Adf adf = build_sphere(Mode::tricubic, 5, 1e-3, true, gradients);
+        Adf again = adf;
+        quantize_corners(again);
+        EXPECT_EQ(again.corner_values, adf.corner_values);
+    }
+}
+
+}  // namespace vkadf
