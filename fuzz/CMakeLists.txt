@@ -9,13 +9,19 @@ if(VKADF_SANITIZE)
   message(FATAL_ERROR "VKADF_FUZZ already enables ASan and UBSan; leave VKADF_SANITIZE off")
 endif()
 
-set(fuzz_flags -fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined
-               -fno-omit-frame-pointer -g)
+# No stack-depth coverage (clang enables it with -fsanitize=fuzzer on Linux): its feature is the
+# deepest stack address reached, which moves with stack randomisation and alignment, so the same
+# input could give different features from run to run and scripts/fuzz.sh --ci would not be
+# reproducible.
+set(fuzz_flags -fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-coverage=stack-depth
+               -fno-sanitize-recover=undefined -fno-omit-frame-pointer -g)
 target_compile_options(vkadf PRIVATE ${fuzz_flags})
 
 foreach(name fuzz_adf fuzz_gltf)
   add_executable(${name} ${name}.cpp)
   target_link_libraries(${name} PRIVATE vkadf ZLIB::ZLIB)
+  # fuzz_adf also checks the GPU layout, an engine-internal header (engine/src/format).
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/engine/src ${PROJECT_SOURCE_DIR})
   target_compile_options(${name} PRIVATE ${fuzz_flags})
   target_link_options(${name} PRIVATE -fsanitize=fuzzer,address,undefined)
 endforeach()

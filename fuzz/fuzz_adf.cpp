@@ -16,6 +16,8 @@
 
 #include <zlib.h>
 
+#include "format/gpu_layout.h"
+#include "format/octree.h"
 #include "vkadf/adf.h"
 
 namespace {
@@ -60,8 +62,40 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* input, std::size_t siz
     vkadf::sample(adf, adf.bbox_min);
     vkadf::sample(adf, adf.bbox_max);
 
+    // What upload_adf would send: a refusal with a message, or a layout whose every index is in
+    // range and whose descent finds the octree's leaves, corners included.
+    auto gpu = vkadf::encode_gpu_layout(adf);
+    if (!gpu) {
+        check(!gpu.message().empty(), "encode_gpu_layout refused without a message");
+    } else {
+        check(vkadf::validate(gpu.value()).ok(), "encode_gpu_layout made a layout validate() refuses");
+        for (float fx : {0.0f, 0.3f, 0.5f, 0.999f})
+            for (float fy : {0.0f, 0.6f})
+                for (float fz : {0.2f, 1.0f}) {
+                    const glm::vec3 local(fx, fy, fz);
+                    const vkadf::LeafLookup a = vkadf::find_leaf(adf, local);
+                    const vkadf::GpuLeaf b = vkadf::gpu_find_leaf(gpu.value(), local);
+                    check(int(b.level) == a.level && b.cell == a.cell, "the GPU layout finds another leaf");
+                    if (b.kind != vkadf::layout::KIND_SURFACE) continue;
+                    const std::uint32_t shift = vkadf::layout::MAX_LEVEL - b.level;
+                    for (std::uint32_t c = 0; c < 8; ++c) {
+                        const glm::uvec3 p = (b.cell + glm::uvec3(c & 1u, (c >> 1) & 1u, c >> 2)) << shift;
+                        check(vkadf::gpu_corner_slot(gpu.value(), p) < gpu->header.hash.y, "a corner slot out of range");
+                    }
+                }
+    }
+
     const std::vector<std::uint8_t> again = vkadf::serialize_adf(adf);
-    check(again.size() == size && std::memcmp(again.data(), data, size) == 0,
-          "serialize_adf(parse_adf(bytes)) != bytes");
+    std::uint32_t version = 0;
+    std::memcpy(&version, data + 8, 4);  // parse_adf read it, so the bytes exist
+    if (version == 1) {
+        // An older file is written back in the current version: that must read back the same.
+        auto back = vkadf::parse_adf(again.data(), again.size());
+        check(back.ok() && vkadf::serialize_adf(back.value()) == again,
+              "a version-1 file does not survive serialize_adf(parse_adf(bytes))");
+    } else {
+        check(again.size() == size && std::memcmp(again.data(), data, size) == 0,
+              "serialize_adf(parse_adf(bytes)) != bytes");
+    }
     return 0;
 }

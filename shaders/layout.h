@@ -18,7 +18,6 @@ using glm::abs;
 using glm::max;
 using vec2 = glm::vec2;
 using glm::dot;
-using glm::inversesqrt;
 #define VKADF_CONST inline constexpr uint
 #define VKADF_CONSTF inline constexpr float
 #else
@@ -134,7 +133,13 @@ VKADF_FN vec3 decode_octahedral(vec2 e) {
     float t = max(-n.z, 0.0f);
     n.x += n.x >= 0.0f ? -t : t;
     n.y += n.y >= 0.0f ? -t : t;
-    return n * inversesqrt(dot(n, n));
+    // 1 / |n| without a square root or a division, which lavapipe pays for 8 times per cell
+    // load: |n|^2 lies in [1/3, 1], where a quadratic (interpolating at the Chebyshev nodes) and
+    // one Newton step give it to 3.3e-4. The C++ side decodes with this same code.
+    float q = dot(n, n);
+    float r = 2.4551976f + q * (-2.6462173f + q * 1.2008073f);
+    r = r * (1.5f - 0.5f * q * r * r);
+    return n * r;
 }
 
 // ---- Descriptor bindings (set 0) --------------------------------------------------------------

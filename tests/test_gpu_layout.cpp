@@ -130,23 +130,23 @@ TEST(GpuLayout, OctahedralCodesRoundTripAndBoundTheAngle) {
         for (int u = -127; u <= 127; ++u) {
             const std::uint16_t code = std::uint16_t((u & 0xFF) | ((v & 0xFF) << 8));
             const glm::vec3 n = decode_octahedral(code);
-            ASSERT_NEAR(glm::length(n), 1.0f, 1e-6f);
+            ASSERT_NEAR(glm::length(n), 1.0f, 3.5e-4f);
             const std::uint16_t again = encode_octahedral(n);
             if (again != code) {
                 // Codes on the octahedron's folded edges name the same vector twice.
-                ASSERT_GT(glm::dot(decode_octahedral(again), n), 1.0f - 1e-6f) << u << " " << v;
+                ASSERT_LT(glm::length(decode_octahedral(again) - n), 1e-6f) << u << " " << v;
             }
         }
     // Axis directions, common on CAD meshes, are exact.
     for (glm::vec3 axis : {glm::vec3(1, 0, 0), glm::vec3(0, -1, 0), glm::vec3(0, 0, 1), glm::vec3(0, 0, -1)})
-        EXPECT_EQ(decode_octahedral(encode_octahedral(axis)), axis);
+        EXPECT_EQ(glm::normalize(decode_octahedral(encode_octahedral(axis))), axis);
     std::mt19937 rng(11);
     std::normal_distribution<float> g(0.0f, 1.0f);
     double worst = 0.0, sum = 0.0;
     const int count = 200000;
     for (int i = 0; i < count; ++i) {
         const glm::vec3 n = glm::normalize(glm::vec3(g(rng), g(rng), g(rng)));
-        const glm::vec3 q = decode_octahedral(encode_octahedral(n));
+        const glm::vec3 q = glm::normalize(decode_octahedral(encode_octahedral(n)));
         const double angle = std::acos(std::min(1.0, double(glm::dot(n, q)))) * 180.0 / M_PI;
         worst = std::max(worst, angle);
         sum += angle;

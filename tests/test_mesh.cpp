@@ -4,6 +4,7 @@
 #include <cstdint>
 #include <cstring>
 #include <fstream>
+#include <iterator>
 #include <random>
 #include <string>
 #include <vector>
@@ -11,6 +12,7 @@
 #include <gtest/gtest.h>
 
 #include "support.h"
+#include "vkadf/distance.h"
 #include "vkadf/mesh.h"
 
 namespace vkadf {
@@ -466,6 +468,45 @@ TEST(MeshErrors, SparseAccessorAndBadReferences) {
     Gltf no_node = tetra_file("");
     no_node.scenes = {"{\"nodes\":[7]}"};
     expect_error(load(no_node.glb()), "node 7");
+}
+
+// Found by fuzz_gltf (tests/fuzz_corpus/regressions/gltf-subnormal-edge-embree-split): a cube
+// whose world coordinates are all within 1e-35 of zero, some subnormal. Two vertices differ by a
+// subnormal amount (1.189e-38 vs 1.16e-38); Embree's BVH builder runs with flush-to-zero, so a
+// spatial split across that edge divides by an edge length of 0 and aborts on an assertion in
+// DistanceOracle::create. The loader now refuses nonzero coordinates below 1e-30 by name.
+TEST(MeshErrors, SubnormalCoordinates) {
+    std::ifstream in(std::string(VKADF_SOURCE_DIR) + "/tests/fuzz_corpus/regressions/gltf-subnormal-edge-embree-split",
+                     std::ios::binary);
+    const std::vector<std::uint8_t> saved((std::istreambuf_iterator<char>(in)), {});
+    ASSERT_FALSE(saved.empty());
+    expect_error(load(saved), "closer to zero than 1e-30");
+
+    // Hand-made equivalents: the tetra at a subnormal scale, and a unit tetra with one stray
+    // subnormal coordinate. The message names the vertex and its value.
+    std::vector<glm::vec3> tiny = tetra_positions;
+    for (glm::vec3& p : tiny) p *= 1e-40f;
+    Gltf g;
+    g.add_node("\"mesh\":" + std::to_string(g.add_mesh(g.add_positions(tiny), g.add_indices(tetra_indices, 5125))));
+    expect_error(load(g.glb()), "POSITION 1 has a coordinate of 9.99995e-41");  // 1e-40f, subnormal
+    std::vector<glm::vec3> stray = tetra_positions;
+    stray[3].x = -3e-39f;
+    Gltf h;
+    h.add_node("\"mesh\":" + std::to_string(h.add_mesh(h.add_positions(stray), h.add_indices(tetra_indices, 5125))));
+    expect_error(load(h.glb()), "POSITION 3 has a coordinate of -3e-39");
+
+    // Zero (either sign) is fine, and so is a tiny model just above the limit: its coordinate
+    // differences stay normal floats, and the BVH builds.
+    std::vector<glm::vec3> small = tetra_positions;
+    for (glm::vec3& p : small) p *= 2e-30f;
+    small[0] = glm::vec3(-0.0f);
+    Gltf k;
+    k.add_node("\"mesh\":" + std::to_string(k.add_mesh(k.add_positions(small), k.add_indices(tetra_indices, 5125))));
+    auto mesh = load(k.glb());
+    ASSERT_TRUE(mesh) << mesh.message();
+    auto oracle = DistanceOracle::create(*mesh);
+    ASSERT_TRUE(oracle) << oracle.message();
+    EXPECT_TRUE(std::isfinite((*oracle)->query(glm::dvec3(0.5e-30)).distance));
 }
 
 TEST(MeshErrors, CorruptedBytesNeverCrash) {

@@ -6,6 +6,7 @@
 
 #include "report.h"
 #include "util/atomic_file.h"
+#include "vkadf/distance.h"
 #include "vkadf/exact_render.h"
 #include "vkadf/mesh.h"
 
@@ -166,57 +167,96 @@ Result<BunnyScores> section_frame_time(Setup& setup, const MeshRuns& runs) {
     return scores;
 }
 
-Status section_openvdb(Setup& setup, const BunnyScores& bunny) {
-    Report& report = setup.report;
-    report.section("8. OpenVDB, side by side");
-    const std::string& peer = setup.openvdb_peer;
-    if (!std::filesystem::exists(peer)) {
-        report.text("`vkadf-openvdb-peer` was not found at " + peer +
-                    " (beside `vkadf-reproduce` unless --openvdb-peer says otherwise): it is built only when libopenvdb-dev is installed. No OpenVDB numbers in this run.");
-        report.goal("a pseudo-tricubic ADF of max level 8 beats OpenVDB on hit/miss, depth p99, normal mean and p99 "
-                    "in ≤ 1.1 MiB",
-                    std::nullopt, "the OpenVDB peer is not built");
-        report.json["openvdb"] = {{"available", false}};
-        return success();
-    }
-    progress("OpenVDB peer on the bunny");
-    const std::string depth = report.out_dir + "/openvdb_depth.exr", normal = report.out_dir + "/openvdb_normal.exr";
-    const std::string command = shell_quote(peer) + " " + shell_quote(setup.shared_dir + "/meshes/bunny.glb") +
-                                " --voxels-per-root 256 --camera orbit:30,20,1.6 --size " + std::to_string(bunny.size) +
-                                "x" + std::to_string(bunny.size) + " --frames " + (setup.quick ? "3" : "10") +
-                                " --threads 2 --depth " + shell_quote(depth) + " --normal " + shell_quote(normal) +
-                                " --json";
+namespace {
+
+const char* kOpenVdbGoal =
+    "a pseudo-tricubic ADF of max level 8 beats OpenVDB on hit/miss, depth p99, normal mean and p99 in ≤ 1.1 MiB";
+
+struct PeerRun {
+    Frame frame;  // depth and normals along the convention's rays
+    Json json;    // the peer's --json output (mem_bytes, median_ms, ...)
+};
+
+// Runs vkadf-openvdb-peer on a mesh; an error carries the command and its output.
+Result<PeerRun> run_peer(Setup& setup, const std::string& mesh_path, const std::string& tag, int size, int frames) {
+    const std::string depth = setup.report.out_dir + "/openvdb_" + tag + "_depth.exr";
+    const std::string normal = setup.report.out_dir + "/openvdb_" + tag + "_normal.exr";
+    const std::string command = shell_quote(setup.openvdb_peer) + " " + shell_quote(mesh_path) +
+                                " --voxels-per-root 256 --camera orbit:30,20,1.6 --size " + std::to_string(size) + "x" +
+                                std::to_string(size) + " --frames " + std::to_string(frames) + " --threads 2 --depth " +
+                                shell_quote(depth) + " --normal " + shell_quote(normal) + " --json";
     std::string output;
     FILE* pipe = popen(command.c_str(), "r");
-    if (!pipe) return Error{"could not start " + peer};
+    if (!pipe) return Error{"could not start " + setup.openvdb_peer};
     char buffer[4096];
     for (std::size_t n; (n = std::fread(buffer, 1, sizeof(buffer), pipe)) > 0;) output.append(buffer, n);
     const int rc = pclose(pipe);
-    Json peer_json = Json::parse(output, nullptr, false);
+    Json json = Json::parse(output, nullptr, false);
     auto peer_depth = read_depth_exr(depth);
     auto peer_normal = read_normal_exr(normal);
-    if (rc != 0 || peer_json.is_discarded() || !peer_depth || !peer_normal) {
-        report.text("`vkadf-openvdb-peer` failed (exit status " + std::to_string(rc) + ") on `" + command +
-                    "`; its output:\n\n```\n" + output + "\n```");
-        report.goal("a pseudo-tricubic ADF of max level 8 beats OpenVDB on hit/miss, depth p99, normal mean and p99 "
-                    "in ≤ 1.1 MiB",
-                    std::nullopt, "the OpenVDB peer failed");
-        report.json["openvdb"] = {{"available", true}, {"failed", true}, {"output", output}};
+    std::error_code ignored;
+    std::filesystem::remove(depth, ignored);
+    std::filesystem::remove(normal, ignored);
+    if (rc != 0 || json.is_discarded() || !peer_depth || !peer_normal)
+        return Error{"`vkadf-openvdb-peer` failed (exit status " + std::to_string(rc) + ") on `" + command +
+                     "`; its output:\n\n```\n" + output + "\n```"};
+    PeerRun run{std::move(peer_depth.value()), std::move(json)};
+    run.frame.normal = std::move(peer_normal->normal);
+    return run;
+}
+
+bool beats(const FrameComparison& a, const FrameComparison& b) {
+    return a.hit_miss_disagreement < b.hit_miss_disagreement && a.depth_error_p99 < b.depth_error_p99 &&
+           a.normal_angle_mean < b.normal_angle_mean && a.normal_angle_p99 < b.normal_angle_p99;
+}
+
+std::vector<std::string> score_row(const std::string& what, std::size_t bytes, const FrameComparison& c) {
+    return {what, mib(bytes), fmt("%.3f%%", 100 * c.hit_miss_disagreement), fmt("%.2e", c.depth_error_p99),
+            fmt("%.2f°", c.normal_angle_mean), fmt("%.2f°", c.normal_angle_p99)};
+}
+
+Json score_json(std::size_t bytes, const FrameComparison& c) {
+    return {{"bytes", bytes}, {"hit_miss", c.hit_miss_disagreement}, {"depth_median", c.depth_error_median},
+            {"depth_p99", c.depth_error_p99}, {"normal_mean_deg", c.normal_angle_mean},
+            {"normal_p99_deg", c.normal_angle_p99}};
+}
+
+}  // namespace
+
+Status section_openvdb(Setup& setup, const BunnyScores& bunny) {
+    Report& report = setup.report;
+    report.section("8. OpenVDB, side by side");
+    if (!std::filesystem::exists(setup.openvdb_peer)) {
+        report.text("`vkadf-openvdb-peer` was not found at " + setup.openvdb_peer +
+                    " (beside `vkadf-reproduce` unless --openvdb-peer says otherwise): it is built only when libopenvdb-dev is installed. No OpenVDB numbers in this run.");
+        report.goal(kOpenVdbGoal, std::nullopt, "the OpenVDB peer is not built");
+        report.json["openvdb"] = {{"available", false}};
         return success();
     }
-    Frame vdb = std::move(peer_depth.value());
-    vdb.normal = std::move(peer_normal->normal);
-    auto cmp = compare_frames(vdb, bunny.exact, bunny.diag);
-    if (!cmp) return cmp.error();
-    const FrameComparison &v = cmp.value(), &p = bunny.pseudo;
-    const std::size_t vdb_bytes = peer_json.value("mem_bytes", std::size_t(0));
-    const double vdb_ms = peer_json.value("median_ms", 0.0);
-    report.text(fmt("`vkadf-openvdb-peer` converts the bunny into an OpenVDB narrow-band level set with 256 voxels "
-                    "along the root cube (ADF level 8) and ray-casts it with OpenVDB's LevelSetRayIntersector on the "
-                    "CPU (2 threads), along the same rays; both are scored against exact ray casting at %dx%d. The frame "
-                    "times come from different clocks (GPU timestamps on lavapipe, the CPU wall clock for OpenVDB) "
-                    "but the same 2 cores.",
-                    bunny.size, bunny.size));
+    const int size = bunny.size;
+    const int frames = setup.quick ? 3 : 10;
+
+    // 1. The bunny at the default error, with frame times (section 7's ADF).
+    progress("OpenVDB peer on the bunny");
+    auto bunny_peer = run_peer(setup, setup.shared_dir + "/meshes/bunny.glb", "bunny", size, frames);
+    if (!bunny_peer) {
+        report.text(bunny_peer.message());
+        report.goal(kOpenVdbGoal, std::nullopt, "the OpenVDB peer failed");
+        report.json["openvdb"] = {{"available", true}, {"failed", true}, {"output", bunny_peer.message()}};
+        return success();
+    }
+    auto vdb_cmp = compare_frames(bunny_peer->frame, bunny.exact, bunny.diag);
+    if (!vdb_cmp) return vdb_cmp.error();
+    const FrameComparison &v = vdb_cmp.value(), &p = bunny.pseudo;
+    const std::size_t vdb_bytes = bunny_peer->json.value("mem_bytes", std::size_t(0));
+    const double vdb_ms = bunny_peer->json.value("median_ms", 0.0);
+    const Json bunny_peer_json = bunny_peer->json;
+    report.text(fmt("`vkadf-openvdb-peer` converts each mesh into an OpenVDB narrow-band level set with 256 voxels "
+                    "along the root cube (ADF level 8, band 3) and ray-casts it with OpenVDB's "
+                    "LevelSetRayIntersector on the CPU (2 threads), along the same rays; both are scored against "
+                    "exact ray casting at %dx%d. The frame times come from different clocks (GPU timestamps on "
+                    "lavapipe, the CPU wall clock for OpenVDB) but the same 2 cores.",
+                    size, size));
     report.table({"renderer", "MiB", "frame ms", "hit/miss", "depth median", "depth p99", "normal mean", "normal p99"},
                  {{"vkadf pseudo-tricubic, level 8, 1e-3", mib(bunny.pseudo_bytes), fmt("%.1f (GPU timestamps)", bunny.pseudo_ms),
                    fmt("%.3f%%", 100 * p.hit_miss_disagreement), fmt("%.2e", p.depth_error_median),
@@ -224,27 +264,77 @@ Status section_openvdb(Setup& setup, const BunnyScores& bunny) {
                   {"OpenVDB level set, 256 voxels / root", mib(vdb_bytes), fmt("%.1f (CPU wall clock)", vdb_ms),
                    fmt("%.3f%%", 100 * v.hit_miss_disagreement), fmt("%.2e", v.depth_error_median),
                    fmt("%.2e", v.depth_error_p99), fmt("%.2f°", v.normal_angle_mean), fmt("%.2f°", v.normal_angle_p99)}});
-    const bool better = p.hit_miss_disagreement < v.hit_miss_disagreement && p.depth_error_p99 < v.depth_error_p99 &&
-                        p.normal_angle_mean < v.normal_angle_mean && p.normal_angle_p99 < v.normal_angle_p99;
-    const bool small = double(bunny.pseudo_bytes) <= 1.1 * double(1 << 20);
-    report.goal("a pseudo-tricubic ADF of max level 8 beats OpenVDB on hit/miss, depth p99, normal mean and p99 in ≤ "
-                "1.1 MiB",
-                better && small,
-                fmt("hit/miss %.3f%% vs %.3f%%, depth p99 %.2e vs %.2e, normal mean %.2f° vs %.2f°, p99 %.2f° vs "
-                    "%.2f°, %s MiB%s",
-                    100 * p.hit_miss_disagreement, 100 * v.hit_miss_disagreement, p.depth_error_p99, v.depth_error_p99,
-                    p.normal_angle_mean, v.normal_angle_mean, p.normal_angle_p99, v.normal_angle_p99,
-                    mib(bunny.pseudo_bytes).c_str(), small ? "" : " > 1.1 MiB"));
+
+    // 2. Better images from a tenth of the memory: per mesh, the largest max error on a ladder
+    // whose pseudo-tricubic ADF beats OpenVDB on all four scores, and what it takes.
+    const std::vector<std::string> meshes = setup.quick ? std::vector<std::string>{"bunny"}
+                                                        : std::vector<std::string>{"bunny", "fandisk", "duck", "turbine"};
+    const double ladder[] = {1e-3, 5e-4, 3e-4, 2e-4, 1.5e-4, 1e-4};
+    std::vector<std::vector<std::string>> rows;
+    Json per_mesh = Json::object();
+    bool all_met = true;
+    std::string summary;
+    for (const std::string& name : meshes) {
+        progress("OpenVDB against the smallest ADF that beats it: " + name);
+        const std::string path = setup.shared_dir + "/meshes/" + name + ".glb";
+        auto mesh = load_gltf(path);
+        if (!mesh) return mesh.error();
+        auto oracle = DistanceOracle::create(mesh.value());
+        if (!oracle) return oracle.error();
+        auto caster = ExactRayCaster::create(mesh.value());
+        if (!caster) return caster.error();
+        const Camera camera = orbit_camera(Orbit{30.0f, 20.0f, 1.6f}, mesh->bbox_min, mesh->bbox_max);
+        const double diag = glm::length(glm::dvec3(mesh->bbox_max - mesh->bbox_min));
+        auto exact = render_exact(*caster.value(), camera, size, size);
+        if (!exact) return exact.error();
+        auto peer = name == "bunny" ? std::move(bunny_peer) : run_peer(setup, path, name, size, frames);
+        if (!peer) return Error{peer.message()};
+        auto vdb = compare_frames(peer->frame, exact.value(), diag);
+        if (!vdb) return vdb.error();
+        const std::size_t peer_bytes = peer->json.value("mem_bytes", std::size_t(0));
+        rows.push_back(score_row(name + ": OpenVDB", peer_bytes, vdb.value()));
+        Json tried = Json::array();
+        bool met = false;
+        double chosen = 0.0;
+        for (double error : ladder) {
+            auto built = build(*oracle.value(), Mode::pseudo_tricubic, 8, error);
+            if (!built) return built.error();
+            auto frame = render_adf(setup, built->adf, camera, size, size);
+            if (!frame) return frame.error();
+            auto cmp = compare_frames(frame.value(), exact.value(), diag);
+            if (!cmp) return cmp.error();
+            const std::size_t bytes = gpu_bytes(built->adf);
+            Json entry = score_json(bytes, cmp.value());
+            entry["max_error"] = error;
+            tried.push_back(entry);
+            if (beats(cmp.value(), vdb.value())) {
+                met = bytes <= std::size_t(1.1 * 1048576.0);
+                chosen = error;
+                rows.push_back(score_row(fmt("%s: vkadf pseudo-tricubic, max error %g", name.c_str(), error), bytes,
+                                         cmp.value()));
+                summary += fmt("%s%s: max error %g, %s MiB (OpenVDB %s MiB)%s", summary.empty() ? "" : "; ",
+                               name.c_str(), error, mib(bytes).c_str(), mib(peer_bytes).c_str(),
+                               met ? "" : " > 1.1 MiB");
+                break;
+            }
+        }
+        if (chosen == 0.0) summary += (summary.empty() ? "" : "; ") + name + ": no max error down to 1e-4 beats it";
+        all_met = all_met && met;
+        per_mesh[name] = {{"openvdb", score_json(peer_bytes, vdb.value())}, {"pseudo_tricubic", tried},
+                          {"chosen_max_error", chosen}, {"met", met}};
+    }
+    report.text("For each mesh the ladder of max errors 1e-3, 5e-4, 3e-4, 2e-4, 1.5e-4, 1e-4 is walked until a "
+                "pseudo-tricubic ADF of max level 8 scores better than OpenVDB on all four; the table shows that ADF "
+                "(results.json has every step). Its memory is what the GPU holds: the leafless octree, the corner "
+                "hash and 4-byte corners (fp16 distance, oct16 gradient).");
+    report.table({"renderer", "MiB", "hit/miss", "depth p99", "normal mean", "normal p99"}, rows);
+    report.goal(kOpenVdbGoal, all_met, summary);
     report.json["openvdb"] = {{"available", true},
-                              {"peer", peer_json},
-                              {"hit_miss", v.hit_miss_disagreement},
-                              {"depth_median", v.depth_error_median},
-                              {"depth_p99", v.depth_error_p99},
-                              {"normal_mean_deg", v.normal_angle_mean},
-                              {"normal_p99_deg", v.normal_angle_p99},
-                              {"pseudo_bytes", bunny.pseudo_bytes},
-                              {"pseudo_better", better},
-                              {"pseudo_within_1_1_mib", small}};
+                              {"peer", bunny_peer_json},
+                              {"bunny_default", {{"openvdb", score_json(vdb_bytes, v)},
+                                                 {"pseudo_tricubic", score_json(bunny.pseudo_bytes, p)}}},
+                              {"meshes", per_mesh},
+                              {"met", all_met}};
     return success();
 }
 

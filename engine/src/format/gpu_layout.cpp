@@ -129,7 +129,7 @@ std::uint16_t encode_octahedral(glm::vec3 n) {
                 const int v = std::clamp(int(std::floor(q.y)) + dy, -127, 127);
                 const std::uint16_t code = std::uint16_t((u & 0xFF) | ((v & 0xFF) << 8));
                 const glm::vec3 decoded = decode_octahedral(code);
-                const float d = glm::dot(decoded, unit);
+                const float d = glm::dot(glm::normalize(decoded), unit);
                 exact = decoded == original;
                 if (exact || d > best_dot) best_dot = d, best = code;
             }

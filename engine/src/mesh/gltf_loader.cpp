@@ -3,6 +3,7 @@
 // does not check (accessor bounds, index ranges, finite values) is checked here before a single
 // byte is read, so a malformed file gives an Error and never a crash.
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -22,7 +23,20 @@ namespace vkadf {
 
 // Largest coordinate accepted (world units after node transforms).
 constexpr double kMaxCoordinate = 1e15;
+// Smallest nonzero coordinate magnitude accepted. Below about 2^-103 two distinct floats can
+// differ by less than FLT_MIN, so their difference is subnormal, and Embree's BVH builder runs
+// with flush-to-zero: its spatial splits then divide by an edge length of zero (found by
+// fuzz_gltf: tests/fuzz_corpus/regressions/gltf-subnormal-edge-embree-split). With every nonzero
+// |coordinate| >= 1e-30 > 2^-103, distinct coordinates differ by at least 2^-126 = FLT_MIN.
+// No model in a sensible unit has a vertex this close to, but not at, zero.
+constexpr double kMinCoordinate = 1e-30;
 namespace {
+
+std::string number(double value) {
+    char text[32];
+    std::snprintf(text, sizeof text, "%g", value);
+    return text;
+}
 
 Error fail(const std::string& name, const std::string& what) {
     return Error{"cannot load glTF '" + name + "': " + what};
@@ -247,8 +261,15 @@ private:
             // Distances, their squares and the builder's grids stay in range far below float's
             // limit; a model this large is in the wrong unit, not a real object.
             if (std::fabs(p.x) > kMaxCoordinate || std::fabs(p.y) > kMaxCoordinate || std::fabs(p.z) > kMaxCoordinate)
-                return fail(name_, what + " POSITION " + std::to_string(i) + " lies beyond " +
-                                       std::to_string(kMaxCoordinate) + " from the origin: rescale the model");
+                return fail(name_, what + " POSITION " + std::to_string(i) + " lies beyond " + number(kMaxCoordinate) +
+                                       " from the origin: rescale the model");
+            // The other end (kMinCoordinate): near-subnormal values break the BVH builder.
+            for (float c : {p.x, p.y, p.z})
+                if (c != 0.0f && std::fabs(c) < kMinCoordinate)
+                    return fail(name_, what + " POSITION " + std::to_string(i) + " has a coordinate of " + number(c) +
+                                           ", nonzero but closer to zero than " + number(kMinCoordinate) +
+                                           " (a subnormal or nearly subnormal float): rescale the model or snap "
+                                           "such values to 0");
             mesh_.positions.push_back(p);
         }
 
