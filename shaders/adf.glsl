@@ -80,7 +80,7 @@ vec4 corner_value(uint slot) {
     uint at = SLOT_WORDS * slot;
     uint word = corner_slots[at];
     if (GRADIENTS == GRADIENTS_FP16) return vec4(unpackHalf2x16(word), unpackHalf2x16(corner_slots[at + 1u]));
-    return vec4(unpackHalf2x16(word).x, decode_octahedral(unpackSnorm4x8(word).zw));
+    return vec4(unpackHalf2x16(word).x, decode_octahedral(octahedral_coordinates(word)));
 }
 
 vec4 corner_partials(uint slot) {

@@ -126,8 +126,13 @@ VKADF_FN uint reduce_range(uint h, uint n) {
 #endif
 }
 
-// The unit vector of octahedral coordinates e in [-1, 1]^2. A stored code is two signed bytes
-// (-127..127 each), e = byte / OCT_STEPS: GLSL's unpackSnorm4x8, unpack_octahedral() in C++.
+// The octahedral coordinates in [-1, 1]^2 of a slot word (bytes 2 and 3: signed, -127..127).
+// Shifts and one multiply, the same in C++ and GLSL (a division might round differently).
+VKADF_FN vec2 octahedral_coordinates(uint word) {
+    return vec2(float(int(word << 8u) >> 24), float(int(word) >> 24)) * (1.0f / OCT_STEPS);
+}
+
+// The unit vector of octahedral coordinates e in [-1, 1]^2.
 VKADF_FN vec3 decode_octahedral(vec2 e) {
     vec3 n = vec3(e.x, e.y, 1.0f - abs(e.x) - abs(e.y));
     float t = max(-n.z, 0.0f);

@@ -43,7 +43,7 @@ constexpr const char* kStrict = "pseudo-tricubic (strict)";
 struct BuildRun {
     std::size_t cells = 0, leaves = 0, corners = 0, bytes = 0;
     double seconds = 0.0;
-    std::size_t rgba16f_bytes = 0;  // trilinear: the same octree with RGBA16F corners
+    std::size_t rgba16f_bytes = 0;  // trilinear(-normals): the same octree with 4 fp16 values per corner
     ErrorStats all, near;  // accuracy (max error 1e-3 only)
     bool measured = false;
 };
@@ -181,14 +181,21 @@ Result<std::shared_ptr<MeshRuns>> run_meshes(Setup& setup) {
                 b.bytes = gpu_bytes(adf);
                 b.seconds = built->stats.seconds;
                 if (mode == Mode::trilinear) {
-                    // Trilinear with normal data: this octree with 4 values per corner, as
+                    // Trilinear with normal data: this octree with 4 fp16 values per corner, as
                     // gpu_bytes() would allocate it.
                     Adf fat;
                     fat.mode = Mode::pseudo_tricubic;
+                    fat.gradients = Gradients::fp16;
                     fat.nodes = adf.nodes;
                     fat.leaf_corners = adf.leaf_corners;
                     fat.corner_values.assign(adf.corner_count() * values_per_corner(fat.mode), 0.0f);
                     b.rgba16f_bytes = gpu_bytes(fat);
+                }
+                if (runs->trilinear_normals && mode == *runs->trilinear_normals) {
+                    // The same ADF with its normals as three fp16 values (the chapter's storage).
+                    Adf fp16 = adf;
+                    fp16.gradients = Gradients::fp16;
+                    b.rgba16f_bytes = gpu_bytes(fp16);
                 }
                 if (error == 1e-3) {
                     measure(adf, b);
@@ -282,28 +289,41 @@ void section_cells(Setup& setup, const MeshRuns& runs) {
         const BuildRun &t = b.at(tl), &p = b.at(pt);
         // Built in the trilinear-normals mode where the engine has it; otherwise the trilinear
         // octree with every corner an RGBA16F texel (bytes_per_corner of pseudo-tricubic).
-        std::size_t tn_bytes = 0;
+        // The comparator keeps its normals as three fp16 values (the chapter's 4 values per
+        // corner); the same octree with oct16 normals is shown beside it, for an equal format.
+        std::size_t tn_bytes = 0, tn_oct_bytes = 0;
         std::string source;
         if (runs.trilinear_normals && b.count(to_string(*runs.trilinear_normals))) {
-            tn_bytes = b.at(to_string(*runs.trilinear_normals)).bytes;
+            const BuildRun& tn = b.at(to_string(*runs.trilinear_normals));
+            tn_bytes = tn.rgba16f_bytes;
+            tn_oct_bytes = tn.bytes;
             source = "built";
         } else {
             tn_bytes = t.rgba16f_bytes;
             source = "trilinear ADF with RGBA16F corners";
         }
         const double ratio = double(p.bytes) / double(tn_bytes);
+        const double same_format = tn_oct_bytes ? double(p.bytes) / double(tn_oct_bytes) : 0.0;
         mem_ok = mem_ok && ratio <= 0.6;
         mem_met += ratio <= 0.6;
         mem_numbers += fmt("%s%s %.3f", mem_numbers.empty() ? "" : ", ", m.name.c_str(), ratio);
-        rows.push_back({m.name, mib(p.bytes), mib(tn_bytes), source, fmt("%.3f", ratio), ratio <= 0.6 ? "met" : "not met"});
+        rows.push_back({m.name, mib(p.bytes), mib(tn_bytes), source, fmt("%.3f", ratio), ratio <= 0.6 ? "met" : "not met",
+                        tn_oct_bytes ? mib(tn_oct_bytes) : "–", tn_oct_bytes ? fmt("%.3f", same_format) : "–"});
         mj.push_back({{"mesh", m.name}, {"pseudo_bytes", p.bytes}, {"trilinear_normals_bytes", tn_bytes},
-                      {"source", source}, {"ratio", ratio}});
+                      {"trilinear_normals_oct16_bytes", tn_oct_bytes}, {"source", source}, {"ratio", ratio},
+                      {"ratio_same_gradient_format", same_format}});
     }
     report.text("**Memory against trilinear with normal data** (level 8, 1e-3): trilinear with smooth normals stores "
-                "4 values per corner like pseudo-tricubic, on trilinear's octree.");
-    report.table({"mesh", "pseudo-tricubic MiB", "trilinear + normals MiB", "how", "ratio", "goal ≤ 0.6"}, rows);
+                "a distance and a normal per corner, as pseudo-tricubic stores a distance and a gradient, on "
+                "trilinear's larger octree. Pseudo-tricubic is the default build (oct16 gradients: 4 bytes per "
+                "corner); the comparator keeps its normal as three fp16 values (8 bytes per corner, the chapter's "
+                "4 values). The last two columns give the comparator oct16 normals too: with equal corner formats "
+                "the ratio is the ratio of the octrees.");
+    report.table({"mesh", "pseudo-tricubic MiB", "trilinear + fp16 normals MiB", "how", "ratio", "goal ≤ 0.6",
+                  "trilinear + oct16 normals MiB", "ratio, equal formats"},
+                 rows);
     report.text("*built*: the trilinear-normals mode built at level 8, 1e-3; otherwise the trilinear ADF's octree "
-                "with each corner an RGBA16F texel, sized by `gpu_bytes()`.");
+                "with fp16 corners, sized by `gpu_bytes()`.");
     report.goal("bytes(pseudo-tricubic) ≤ 0.6 × bytes(trilinear with normal data)", mem_ok,
                 fmt("met on %zu of %zu meshes: ", mem_met, runs.meshes.size()) + mem_numbers);
     report.json["table_6_2"] = j;

@@ -101,13 +101,9 @@ float round_to_fp16(float value) {
     return glm::unpackHalf1x16(glm::packHalf1x16(glm::clamp(value, -65504.0f, 65504.0f)));
 }
 
-glm::vec2 unpack_octahedral(std::uint32_t code) {
-    // As GLSL's unpackSnorm4x8 on bytes 2 and 3 of the slot word.
-    const float u = float(std::int8_t(code & 0xFFu)), v = float(std::int8_t((code >> 8) & 0xFFu));
-    return glm::clamp(glm::vec2(u, v) / L::OCT_STEPS, -1.0f, 1.0f);
+glm::vec3 decode_octahedral(std::uint32_t code) {
+    return L::decode_octahedral(L::octahedral_coordinates(code << 16));  // the code's place in a slot word
 }
-
-glm::vec3 decode_octahedral(std::uint32_t code) { return L::decode_octahedral(unpack_octahedral(code)); }
 
 std::uint16_t encode_octahedral(glm::vec3 n) {
     const glm::vec3 original = n;

@@ -50,8 +50,7 @@ void gpu_corner_values(const GpuLayout& gpu, std::uint32_t slot, float* values);
 float round_to_fp16(float value);
 // Two signed bytes (u, v), -127..127 each: the nearest of the 4 codes around the direction.
 std::uint16_t encode_octahedral(glm::vec3 direction);
-glm::vec2 unpack_octahedral(std::uint32_t code);  // as GLSL's unpackSnorm4x8
-glm::vec3 decode_octahedral(std::uint32_t code);
+glm::vec3 decode_octahedral(std::uint32_t code);  // as the shader decodes it
 // Rounds the values of one corner (values_per_corner(mode) floats) to what the GPU decodes.
 void quantize_corner(Mode mode, Gradients gradients, float* values);
 
