@@ -14,6 +14,7 @@ const uint SLOT_WORDS = MODE == MODE_TRICUBIC ? VALUE_WORDS + 2u : VALUE_WORDS;
 
 layout(std430, set = 0, binding = BINDING_NODES) readonly buffer Nodes {
     AdfHeader header;
+    uint entries[ENTRY_CELLS];
     uvec2 nodes[];
 };
 layout(std430, set = 0, binding = BINDING_BUCKETS) readonly buffer Buckets { uint bucket_seeds[]; };
@@ -40,9 +41,11 @@ Leaf find_leaf(vec3 local) {
     local = clamp(local, vec3(0.0), vec3(1.0));
     const uint full = 1u << MAX_LEVEL;
     uvec3 q = min(uvec3(local * float(full)), uvec3(full - 1u));
-    uint kind = header.tree.x;
-    uint node = 0u;
-    uint level = 0u;
+    uvec3 e = q >> (MAX_LEVEL - ENTRY_LEVEL);
+    uint entry = entries[e.x + ENTRY_SIDE * (e.y + ENTRY_SIDE * e.z)];
+    uint kind = entry & 3u;
+    uint level = (entry >> 2u) & 15u;
+    uint node = entry >> ENTRY_NODE_SHIFT;
     for (; level < MAX_LEVEL && kind == KIND_INTERNAL; ++level) {
         uint shift = MAX_LEVEL - 1u - level;
         uint child = ((q.x >> shift) & 1u) | (((q.y >> shift) & 1u) << 1) | (((q.z >> shift) & 1u) << 2);

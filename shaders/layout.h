@@ -50,13 +50,21 @@ VKADF_CONST MAX_LEVEL = 12u;         // deepest level a file may hold (root is l
 VKADF_CONST CORNERS_PER_LEAF = 8u;
 
 // ---- The octree on the GPU ------------------------------------------------------------------
-// The node buffer is an AdfHeader followed by the internal nodes only, as uvec2, breadth-first
-// (internal node 0 is the root when the root is internal). Leaves take no memory of their own:
-// each internal node holds the kinds of its 8 children, and a surface leaf's corner samples
-// are found from the leaf's position (the corner hash below).
+// The node buffer is an AdfHeader, the entry grid, then the internal nodes only, as uvec2,
+// breadth-first. Leaves take no memory of their own: each internal node holds the kinds of its
+// 8 children, and a surface leaf's corner samples are found from the leaf's position (the
+// corner hash below).
 //     node.x: kind of child c in bits 2c..2c+1 (KIND_*)
 //     node.y: index of its first internal child; its internal children are consecutive, in
 //             child order, so child c is node.y + (internal children before c).
+// The entry grid spares every descent its first ENTRY_LEVEL steps: one uint per cell of level
+// ENTRY_LEVEL (x fastest, then y, then z), kind | level << 2 | node << 6, describing the node
+// that holds the cell: the internal node of the cell itself (level ENTRY_LEVEL), or the leaf
+// that covers it, of that level or coarser (node 0, unused).
+VKADF_CONST ENTRY_LEVEL = 4u;
+VKADF_CONST ENTRY_SIDE = 1u << ENTRY_LEVEL;
+VKADF_CONST ENTRY_CELLS = ENTRY_SIDE * ENTRY_SIDE * ENTRY_SIDE;
+VKADF_CONST ENTRY_NODE_SHIFT = 6u;
 VKADF_CONST KIND_EMPTY = 0u;     // leaf the exact surface provably misses: crossed whole
 VKADF_CONST KIND_SURFACE = 1u;   // leaf with corner samples
 VKADF_CONST KIND_INTERNAL = 2u;

@@ -411,12 +411,7 @@ void expect_uploaded(Context& context, const Adf& adf, const GpuAdf& gpu) {
 
     std::vector<std::uint8_t> bytes;
     ASSERT_TRUE(read_buffer(context, gpu.nodes, bytes));
-    ASSERT_EQ(bytes.size(), expected->node_bytes());
-    EXPECT_EQ(std::memcmp(bytes.data(), &expected->header, sizeof(expected->header)), 0) << "header";
-    EXPECT_EQ(std::memcmp(bytes.data() + sizeof(expected->header), expected->nodes.data(),
-                          expected->nodes.size() * sizeof(glm::uvec2)),
-              0)
-        << "internal nodes";
+    EXPECT_EQ(bytes, expected->node_buffer()) << "header, entry grid and internal nodes";
     ASSERT_TRUE(read_buffer(context, gpu.buckets, bytes));
     EXPECT_EQ(as<std::uint32_t>(bytes), expected->buckets);
     ASSERT_TRUE(read_buffer(context, gpu.corners, bytes));

@@ -184,6 +184,22 @@ Result<GpuLayout> encode_gpu_layout(const Adf& adf) {
             cell[first + c] = 2u * cell[i] + glm::uvec3(c & 1u, (c >> 1) & 1u, (c >> 2) & 1u);
         }
     }
+    // The entry grid: every cell of ENTRY_LEVEL gets the internal node at that cell, or the leaf
+    // (of that level or coarser) that covers it.
+    constexpr std::uint32_t S = L::ENTRY_LEVEL, side = L::ENTRY_SIDE;
+    gpu.entries.assign(L::ENTRY_CELLS, 0u);
+    for (std::size_t i = 0; i < count; ++i) {
+        const std::uint32_t kind = kind_of(adf.nodes[i]);
+        if (level[i] > S || (kind == L::KIND_INTERNAL && level[i] < S)) continue;
+        const std::uint32_t entry = kind | (std::uint32_t(level[i]) << 2) |
+                                    (kind == L::KIND_INTERNAL ? rank[i] << L::ENTRY_NODE_SHIFT : 0u);
+        const std::uint32_t span = 1u << (S - level[i]);
+        const glm::uvec3 first = cell[i] * span;
+        for (std::uint32_t z = 0; z < span; ++z)
+            for (std::uint32_t y = 0; y < span; ++y)
+                for (std::uint32_t x = 0; x < span; ++x)
+                    gpu.entries[(first.x + x) + side * ((first.y + y) + side * (first.z + z))] = entry;
+    }
     gpu.nodes.reserve(internal);
     for (std::size_t i = 0; i < count; ++i) {
         const std::uint32_t word = adf.nodes[i];
@@ -277,9 +293,26 @@ Result<GpuLayout> encode_gpu_layout(const Adf& adf) {
     return gpu;
 }
 
+std::vector<std::uint8_t> GpuLayout::node_buffer() const {
+    std::vector<std::uint8_t> bytes(node_bytes());
+    std::uint8_t* at = bytes.data();
+    std::memcpy(at, &header, sizeof(header));
+    std::memcpy(at += sizeof(header), entries.data(), entries.size() * 4);
+    std::memcpy(at + entries.size() * 4, nodes.data(), nodes.size() * sizeof(glm::uvec2));
+    return bytes;
+}
+
 Status validate(const GpuLayout& gpu) {
     auto fail = [](const std::string& what) { return Status(Error{"invalid GPU layout: " + what}); };
     const glm::uvec4 tree = gpu.header.tree, hash = gpu.header.hash;
+    if (gpu.entries.size() != L::ENTRY_CELLS) return fail("the entry grid is not " + std::to_string(L::ENTRY_CELLS) + " cells");
+    if (gpu.nodes.size() >= (1u << (32 - L::ENTRY_NODE_SHIFT))) return fail("too many internal nodes for the entry grid");
+    for (std::uint32_t entry : gpu.entries) {
+        const std::uint32_t kind = entry & 3u, level = (entry >> 2) & 15u, node = entry >> L::ENTRY_NODE_SHIFT;
+        if (kind > L::KIND_INTERNAL || level > L::ENTRY_LEVEL) return fail("an entry has an unknown kind or level");
+        if (kind == L::KIND_INTERNAL ? (level != L::ENTRY_LEVEL || node >= gpu.nodes.size()) : node != 0)
+            return fail("an entry names a node out of range");
+    }
     if (tree.x > L::KIND_INTERNAL) return fail("unknown root kind");
     if (tree.y != gpu.nodes.size() || (tree.x == L::KIND_INTERNAL) != (tree.y > 0))
         return fail("node count does not match the root");
@@ -309,7 +342,9 @@ GpuLeaf gpu_find_leaf(const GpuLayout& gpu, glm::vec3 local) {
     local = glm::clamp(local, glm::vec3(0.0f), glm::vec3(1.0f));
     const std::uint32_t full = 1u << L::MAX_LEVEL;
     const glm::uvec3 q = glm::min(glm::uvec3(local * float(full)), glm::uvec3(full - 1u));
-    std::uint32_t kind = gpu.header.tree.x, node = 0, level = 0;
+    const glm::uvec3 e = q >> (L::MAX_LEVEL - L::ENTRY_LEVEL);
+    const std::uint32_t entry = gpu.entries[e.x + L::ENTRY_SIDE * (e.y + L::ENTRY_SIDE * e.z)];
+    std::uint32_t kind = entry & 3u, level = (entry >> 2) & 15u, node = entry >> L::ENTRY_NODE_SHIFT;
     for (; level < L::MAX_LEVEL && kind == L::KIND_INTERNAL; ++level) {
         const std::uint32_t shift = L::MAX_LEVEL - 1 - level;
         const std::uint32_t child = ((q.x >> shift) & 1u) | (((q.y >> shift) & 1u) << 1) | (((q.z >> shift) & 1u) << 2);

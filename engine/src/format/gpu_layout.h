@@ -16,12 +16,15 @@ namespace vkadf {
 
 struct GpuLayout {
     layout::AdfHeader header{};
+    std::vector<std::uint32_t> entries;  // the entry grid, layout::ENTRY_CELLS words
     std::vector<glm::uvec2> nodes;       // internal nodes, breadth-first
     std::vector<std::uint32_t> buckets;  // two 16-bit seeds per word
     std::vector<std::uint32_t> corners;  // the slots
     std::size_t surface_corners = 0;     // distinct corner positions stored
 
-    std::size_t node_bytes() const { return sizeof(header) + nodes.size() * sizeof(glm::uvec2); }
+    std::size_t node_bytes() const { return sizeof(header) + entries.size() * 4 + nodes.size() * sizeof(glm::uvec2); }
+    // The node buffer as uploaded: header, entry grid, internal nodes.
+    std::vector<std::uint8_t> node_buffer() const;
     std::size_t bucket_bytes() const { return buckets.size() * 4; }
     std::size_t corner_bytes() const { return corners.size() * 4; }
     std::size_t bytes() const { return node_bytes() + bucket_bytes() + corner_bytes(); }

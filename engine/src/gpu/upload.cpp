@@ -1,4 +1,4 @@
-// An ADF onto the device: the GPU layout (format/gpu_layout.h: header and internal nodes,
+// An ADF onto the device: the GPU layout (format/gpu_layout.h: header, entry grid and nodes,
 // corner-hash seeds, corner slots) into three storage buffers, as shaders/layout.h says.
 #include <cstring>
 #include <string>
@@ -20,10 +20,7 @@ Result<GpuAdf> upload_adf(Context& context, const Adf& adf) {
     // Every index the shaders will follow, checked once more on what is actually uploaded.
     if (auto valid = validate(arrays); !valid) return Error{"cannot upload the ADF: " + valid.message()};
 
-    std::vector<std::uint8_t> node_bytes(arrays.node_bytes());
-    std::memcpy(node_bytes.data(), &arrays.header, sizeof(arrays.header));
-    std::memcpy(node_bytes.data() + sizeof(arrays.header), arrays.nodes.data(),
-                arrays.nodes.size() * sizeof(glm::uvec2));
+    const std::vector<std::uint8_t> node_bytes = arrays.node_buffer();
     struct Part {
         const void* data;
         std::size_t bytes;
