@@ -6,7 +6,9 @@
 #
 # Environment: BUILD (build directory with vkadf and vkadf-openvdb-peer, default build),
 # OUT (where the ADFs, JSON and EXRs go, default out/bench-peers), CAMERA (default
-# orbit:30,20,1.6), SIZE (default 512x512), FRAMES (default 20), THREADS (OpenVDB's, default 2).
+# orbit:30,20,1.6), SIZE (default 512x512), FRAMES (default 20), THREADS (OpenVDB's, default 2),
+# RUNS (the ADFs, as MODE@MAX_ERROR, default "trilinear@1e-3 pseudo-tricubic@1e-3
+# pseudo-tricubic@2e-4": the last is the one that beats OpenVDB's image in a tenth of its memory).
 # Needs jq. Prints one Markdown table on stdout; progress goes to stderr.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -38,17 +40,18 @@ compare() {
     --normal-a "$out/$1.normal.exr" --normal-b "$out/exact.normal.exr" > "$out/$1.compare.json"
 }
 
-modes=(trilinear pseudo-tricubic)
-for mode in "${modes[@]}"; do
-  echo "bench-peers: vkadf $mode ADF (level 8, max error 1e-3)" >&2
-  "$vkadf" build "$mesh" -o "$out/$mode.adf" --mode "$mode" --max-level 8 --max-error 1e-3 --quiet --json \
-    > "$out/$mode.build.json"
-  "$vkadf" render "$out/$mode.adf" --quiet "${view[@]}" -o "$out/$mode.png" \
-    --depth "$out/$mode.depth.exr" --normal "$out/$mode.normal.exr" > /dev/null
-  compare "$mode"
+read -r -a runs <<< "${RUNS:-trilinear@1e-3 pseudo-tricubic@1e-3 pseudo-tricubic@2e-4}"
+for run in "${runs[@]}"; do
+  mode=${run%@*} error=${run#*@} name=${run/@/-}
+  echo "bench-peers: vkadf $mode ADF (level 8, max error $error)" >&2
+  "$vkadf" build "$mesh" -o "$out/$name.adf" --mode "$mode" --max-level 8 --max-error "$error" --quiet --json \
+    > "$out/$name.build.json"
+  "$vkadf" render "$out/$name.adf" --quiet "${view[@]}" -o "$out/$name.png" \
+    --depth "$out/$name.depth.exr" --normal "$out/$name.normal.exr" > /dev/null
+  compare "$name"
   # One bench run per ADF: each starts from a fresh context, so neither pays for the other.
-  "$vkadf" bench "$out/$mode.adf" "${view[@]}" --frames "$frames" --json "$out/$mode.bench.json" \
-    > "$out/$mode.bench.txt"
+  "$vkadf" bench "$out/$name.adf" "${view[@]}" --frames "$frames" --json "$out/$name.bench.json" \
+    > "$out/$name.bench.txt"
 done
 
 echo "bench-peers: OpenVDB level set (voxel = root/256, band 3)" >&2
@@ -64,18 +67,20 @@ errors() {
 fmt() { printf '%.*f' "$1" "$2"; }
 echo "| renderer | build s | MiB | frame ms | Mrays/s | hit/miss | depth p99 | normal mean | normal p99 |"
 echo "|---|---:|---:|---:|---:|---:|---:|---:|---:|"
-for mode in "${modes[@]}"; do
-  b="$out/$mode.bench.json"
-  echo "| vkadf $mode | $(fmt 2 "$(jq .build_seconds "$out/$mode.build.json")") |" \
+for run in "${runs[@]}"; do
+  mode=${run%@*} error=${run#*@} name=${run/@/-}
+  b="$out/$name.bench.json"
+  echo "| vkadf $mode, max error $error | $(fmt 2 "$(jq .build_seconds "$out/$name.build.json")") |" \
        "$(fmt 2 "$(jq '.modes[0].bytes / 1048576' "$b")") | $(fmt 1 "$(jq '.modes[0].median_ms' "$b")") |" \
-       "$(fmt 2 "$(jq '.modes[0].mrays_per_s' "$b")") | $(errors "$mode") |"
+       "$(fmt 2 "$(jq '.modes[0].mrays_per_s' "$b")") | $(errors "$name") |"
 done
 j="$out/openvdb.json"
 echo "| OpenVDB 10 level set ($threads threads) | $(fmt 2 "$(jq .build_seconds "$j")") |" \
      "$(fmt 2 "$(jq '.mem_bytes / 1048576' "$j")") | $(fmt 1 "$(jq .median_ms "$j")") |" \
      "$(fmt 2 "$(jq .mrays_per_s "$j")") | $(errors openvdb) |"
 echo
-device=$(jq -r .device "$out/trilinear.bench.json")
+first=${runs[0]/@/-}
+device=$(jq -r .device "$out/$first.bench.json")
 echo "$(basename "$mesh"), $camera, $size; vkadf on $device (median of $frames frames, GPU timestamps);" \
      "OpenVDB $(jq -r .active_voxels "$j") active voxels, median wall time of $frames frames" \
      "($(fmt 1 "$(jq .cpu_ms_per_frame "$j")") ms CPU per frame); exact ray casting $(fmt 1 "$(jq .cpu_ms "$out/exact.json")") ms."

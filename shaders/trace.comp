@@ -150,14 +150,27 @@ float soft_shadow(vec3 p, vec3 l, float start) {
     float t_leave = min(min(tf.x, tf.y), tf.z);
     float t = start, result = 1.0;
     const float k = 16.0;
+    // The leaf and its corners are kept while the steps stay inside it, as in trace().
+    Leaf leaf = find_leaf(p + t * l);
+    float t_exit = cell_exit(leaf, p, inv);
+    bool loaded = false;
+    Cell cell;
     for (int i = 0; i < 64 && t < t_leave; ++i) {
         vec3 q = p + t * l;
-        Leaf leaf = find_leaf(q);
+        if (t >= t_exit) {
+            leaf = find_leaf(q);
+            t_exit = cell_exit(leaf, p, inv);
+            loaded = false;
+        }
         if (leaf.type != KIND_SURFACE) {
-            t = cell_exit(leaf, p, inv) + 1e-6;
+            t = t_exit + 1e-6;
             continue;
         }
-        float f = reconstruct_value(load_cell(leaf), cell_uvw(leaf, q), leaf.size);
+        if (!loaded) {
+            cell = load_cell(leaf);
+            loaded = true;
+        }
+        float f = reconstruct_value(cell, cell_uvw(leaf, q), leaf.size);
         result = min(result, k * f / t);
         if (result < 0.01) return 0.0;
         t += max(f, 1e-4);

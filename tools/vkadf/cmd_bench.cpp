@@ -83,6 +83,11 @@ int cmd_bench(int argc, char** argv) {
         fov = f.value();
     }
 
+    // A mode's name, with the gradient format where it is not the default.
+    auto adf_label = [](const Adf& adf) {
+        return std::string(to_string(adf.mode)) +
+               (adf.mode != Mode::trilinear && adf.gradients != Gradients::oct16 ? std::string("/") + to_string(adf.gradients) : "");
+    };
     // What to benchmark: (label, ADF) pairs, built or loaded up front.
     struct Input {
         std::string label;
@@ -94,7 +99,7 @@ int cmd_bench(int argc, char** argv) {
         if (!is_mesh_path(path)) {
             auto loaded = load_or_build(path, args, false);
             if (!loaded) return fail(loaded.message());
-            inputs.push_back({to_string(loaded->adf.mode), std::move(loaded.value())});
+            inputs.push_back({adf_label(loaded->adf), std::move(loaded.value())});
             continue;
         }
         std::stringstream modes(args.get("--modes", "trilinear,pseudo-tricubic"));
@@ -108,7 +113,7 @@ int cmd_bench(int argc, char** argv) {
             if (!loaded) return fail(loaded.message());
             std::fprintf(stderr, "  %zu cells, %.3f MiB, %.2f s\n", loaded->adf.nodes.size(),
                          double(gpu_bytes(loaded->adf)) / (1 << 20), loaded->stats.seconds);
-            inputs.push_back({to_string(mode.value()), std::move(loaded.value())});
+            inputs.push_back({adf_label(loaded->adf), std::move(loaded.value())});
         }
     }
 
@@ -129,7 +134,7 @@ int cmd_bench(int argc, char** argv) {
     Json results = Json::array();
     const double pixels = double(size.x) * size.y;
     double first_median = 0.0;
-    std::printf("%-16s %9s %9s %9s %9s %9s %9s %10s %9s %9s %9s %7s\n", "mode", "cells", "MiB", "median", "p95",
+    std::printf("%-30s %9s %9s %9s %9s %9s %9s %10s %9s %9s %9s %7s\n", "mode", "cells", "MiB", "median", "p95",
                 "min", "wall", "Mrays/s", "steps", "max", "cells/ray", "ratio");
     for (const Input& input : inputs) {
         const std::string& label = input.label;
@@ -209,7 +214,7 @@ int cmd_bench(int argc, char** argv) {
             j["build_seconds"] = loaded.stats.seconds;
             j["build_peak_memory_mib"] = peak_memory_mib();
         }
-        std::printf("%-16s %9zu %9.3f %9.2f %9.2f %9.2f %9.2f %10.2f %9.1f %9.0f %9.1f %7.2f\n", label.c_str(),
+        std::printf("%-30s %9zu %9.3f %9.2f %9.2f %9.2f %9.2f %10.2f %9.1f %9.0f %9.1f %7.2f\n", label.c_str(),
                     adf.nodes.size(), double(gpu_bytes(adf)) / (1 << 20), median, p95, percentile(gpu_ms, 0.0),
                     percentile(wall_ms, 0.5),
                     pixels / (median * 1e3), steps_sum / rays, steps_max, cells_sum / rays, median / first_median);
