@@ -244,6 +244,53 @@ TEST(Distance, WindingNumberFastMatchesExact) {
     }
 }
 
+TEST(Distance, CoarseWindingNumberStaysWithinTheSignMargin) {
+    // WindingNumber::inside() trusts a coarse pass (clusters accepted at 1 radius, not 2) where
+    // it lies more than 0.25 from 1/2. Its error against the exact sum, measured here on open,
+    // messy and closed meshes, at random points of the bbox and just off the surface, where it
+    // is largest, must stay well inside that margin.
+    if (!test::has_shared()) GTEST_SKIP() << "no shared data";
+    for (const char* name : {"bunny", "teapot", "suzanne", "2CylinderEngine"}) {
+        SCOPED_TRACE(name);
+        auto mesh = load_gltf(test::shared_mesh(name));
+        ASSERT_TRUE(mesh) << mesh.message();
+        const WindingNumber coarse(*mesh, 1.0), accurate(*mesh);
+        std::mt19937 rng(9);
+        std::uniform_real_distribution<double> u(0.0, 1.0);
+        std::uniform_int_distribution<std::size_t> pick(0, mesh->triangles.size() - 1);
+        const double size = glm::length(glm::dvec3(mesh->bbox_max - mesh->bbox_min));
+        double worst = 0.0;
+        std::size_t disagree = 0, accurate_disagree = 0;
+        for (int i = 0; i < 600; ++i) {
+            glm::dvec3 p;
+            if (i % 2 == 0) {
+                p = glm::dvec3(mesh->bbox_min) + glm::dvec3(u(rng), u(rng), u(rng)) * 1.2 *
+                        glm::dvec3(mesh->bbox_max - mesh->bbox_min) - 0.1 * glm::dvec3(mesh->bbox_max - mesh->bbox_min);
+            } else {  // a point of a random triangle, pushed off it by up to 1% of the size
+                const glm::uvec3 t = mesh->triangles[pick(rng)];
+                double a = u(rng), b = u(rng);
+                if (a + b > 1.0) a = 1.0 - a, b = 1.0 - b;
+                const glm::dvec3 v0(mesh->positions[t.x]), v1(mesh->positions[t.y]), v2(mesh->positions[t.z]);
+                const glm::dvec3 n = glm::cross(v1 - v0, v2 - v0);
+                const double length = glm::length(n);
+                p = v0 + a * (v1 - v0) + b * (v2 - v0) + (length > 0.0 ? n / length : glm::dvec3(0.0)) * (u(rng) - 0.5) * 0.02 * size;
+            }
+            const double exact = coarse.exact(p);
+            worst = std::max(worst, std::abs(coarse(p) - exact));
+            disagree += accurate.inside(p) != (exact >= 0.5);
+            accurate_disagree += (accurate(p) >= 0.5) != (exact >= 0.5);
+        }
+        std::printf("[ winding   ] %-16s coarse (beta 1) max |w - w_exact| = %.3f over 600 points; inside() "
+                    "against the exact sign: %zu disagreements (the accurate pass alone: %zu)\n",
+                    name, worst, disagree, accurate_disagree);
+        EXPECT_LT(worst, 0.3);
+        // Where the accurate pass alone already disagrees, w is within its error of 1/2 (a
+        // point on a double-covered or open part, where either sign is a distance of ~0);
+        // the coarse pass must add no disagreement of its own.
+        EXPECT_LE(disagree, accurate_disagree);
+    }
+}
+
 // ---------------------------------------------------------------------------------------------
 // Hand-made cases with known answers.
 

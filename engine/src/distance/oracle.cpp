@@ -59,7 +59,7 @@ public:
             normal = pseudonormals_->normal(state.triangle, state.best.feature, state.best.index);
             sign = glm::dot(away, normal) < 0.0 ? -1.0 : 1.0;
         } else if (winding_) {
-            sign = (*winding_)(p) >= 0.5 ? -1.0 : 1.0;
+            sign = winding_->inside(p) ? -1.0 : 1.0;
         }
         out.distance = sign * distance;
         if (distance > 0.0) {

@@ -147,7 +147,21 @@ std::uint32_t WindingNumber::build(std::vector<std::uint32_t>& order, std::uint3
     return index;
 }
 
-double WindingNumber::operator()(const glm::dvec3& q) const {
+double WindingNumber::operator()(const glm::dvec3& q) const { return evaluate(q, beta2_); }
+
+bool WindingNumber::inside(const glm::dvec3& q) const {
+    // How far from 1/2 the coarse value must be to be trusted. Its error against the exact sum
+    // is largest just off the surface, 0.28 at worst on the shared meshes
+    // (Distance.CoarseWindingNumberStaysWithinTheSignMargin holds it under 0.3), so only
+    // values below 0.1 or above 0.9 decide alone: most points, since w is near 0 or 1 away
+    // from the surface.
+    constexpr double kCoarseMargin = 0.4;
+    const double coarse = evaluate(q, 1.0);
+    if (std::abs(coarse - 0.5) > kCoarseMargin) return coarse > 0.5;
+    return evaluate(q, beta2_) >= 0.5;
+}
+
+double WindingNumber::evaluate(const glm::dvec3& q, double beta2) const {
     if (nodes_.empty()) return 0.0;
     double w = 0.0;
     std::uint32_t stack[128];
@@ -157,7 +171,7 @@ double WindingNumber::operator()(const glm::dvec3& q) const {
         const Node& node = nodes_[stack[--top]];
         const glm::dvec3 r = node.center - q;
         const double r2 = glm::dot(r, r);
-        if (r2 > beta2_ * node.radius * node.radius) {
+        if (r2 > beta2 * node.radius * node.radius) {
             // Far field: Taylor expansion of (x - q)/|x - q|^3 about the centre, r = centre - q,
             // integrated against the normals (Barill et al. 2018, eq. 18, to their order 2):
             //   r.N/|r|^3 + (tr M - 3 r.M.r/|r|^2)/|r|^3 + (15 c:rrr/|r|^4 - 3 u.r/|r|^2)/(2|r|^3).

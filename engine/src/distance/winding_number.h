@@ -27,6 +27,9 @@ public:
     // beta: far-field acceptance (cluster used as a whole when |q - centre| > beta * radius).
     explicit WindingNumber(const Mesh& mesh, double beta = 2.0);
     double operator()(const glm::dvec3& q) const;   // hierarchical
+    // w(q) >= 1/2, the sign the oracle needs: a coarse pass (clusters accepted at 1 radius)
+    // decides where it lies clearly away from 1/2; the accurate one runs only near it.
+    bool inside(const glm::dvec3& q) const;
     double exact(const glm::dvec3& q) const;        // brute-force sum, for tests
     std::size_t triangle_count() const { return triangles_.size(); }  // after splitting
 
@@ -44,6 +47,7 @@ private:
         std::uint32_t first = 0, count = 0;  // triangles of a leaf
         std::uint32_t left = 0, right = 0;   // children of an inner node (count == 0)
     };
+    double evaluate(const glm::dvec3& q, double beta2) const;
     std::uint32_t build(std::vector<std::uint32_t>& order, std::uint32_t first, std::uint32_t count,
                         const std::vector<Triangle>& triangles, const std::vector<glm::dvec3>& centroids);
 
