@@ -168,12 +168,16 @@ VKADF_CONST BINDING_PROBE_POINTS = 3u;   // probe: storage buffer vec4 (world xy
 VKADF_CONST BINDING_PROBE_RESULTS = 4u;  // probe: storage buffer vec4 (distance, gradient)
 VKADF_CONST BINDING_PROBE_CELLS = 5u;    // probe: storage buffer uvec4 (leaf level, cell position)
 
-// Specialization constants of every pipeline: the reconstruction mode (MODE_*) and the
-// gradient format (GRADIENTS_*). Pipeline i of a shader has mode i % MODE_COUNT and gradient
-// format i / MODE_COUNT.
+// Specialization constants of every pipeline: the reconstruction mode (MODE_*), the gradient
+// format (GRADIENTS_*) and, for the tracer, whether the shading effects (soft shadows, ambient
+// occlusion) are compiled in. Pipeline i of a shader has mode i % MODE_COUNT, gradient format
+// (i / MODE_COUNT) % 2 and effects i / (2 MODE_COUNT). The effects are a variant of their own
+// because lavapipe pays for code that is compiled in even where it never runs (7 ms of a 512²
+// frame for these two).
 VKADF_CONST SPEC_MODE = 0u;
 VKADF_CONST SPEC_GRADIENTS = 1u;
-VKADF_CONST PIPELINE_VARIANTS = 2u * MODE_COUNT;
+VKADF_CONST SPEC_EFFECTS = 2u;
+VKADF_CONST PIPELINE_VARIANTS = 4u * MODE_COUNT;
 
 // ---- Tracer ---------------------------------------------------------------------------------
 VKADF_CONST VIEW_SHADED = 0u;

@@ -21,6 +21,7 @@ uvec2 tile_pixel() {
 }
 
 layout(push_constant) uniform Push { TraceParams params; };
+layout(constant_id = 2) const bool EFFECTS = false;  // SPEC_EFFECTS
 
 layout(set = 0, binding = BINDING_COLOUR, rgba8) uniform writeonly image2D colour_image;
 layout(set = 0, binding = BINDING_DEPTH, r32f) uniform writeonly image2D depth_image;
@@ -219,9 +220,9 @@ void main() {
     float shadow = 1.0, occlusion = 1.0;
     if (h.hit && view == VIEW_SHADED) {
         vec3 hit = origin + h.t * dir;
-        if ((outputs & SHADE_SOFT_SHADOWS) != 0u)
+        if (EFFECTS && (outputs & SHADE_SOFT_SHADOWS) != 0u)
             shadow = soft_shadow(hit + h.normal * 2e-3, key_light(f, r, u), 2e-3);
-        if ((outputs & SHADE_AMBIENT_OCCLUSION) != 0u) occlusion = ambient_occlusion(hit, h.normal);
+        if (EFFECTS && (outputs & SHADE_AMBIENT_OCCLUSION) != 0u) occlusion = ambient_occlusion(hit, h.normal);
     }
     if (h.hit) {
         if (view == VIEW_NORMALS) colour = normal * 0.5 + 0.5;

@@ -20,9 +20,9 @@ struct ComputePipeline {
     VkPipeline pipelines[layout::PIPELINE_VARIANTS] = {};  // pipeline_variant(); made on demand
 };
 
-// The pipeline an uploaded ADF is traced or probed with.
-inline std::uint32_t pipeline_variant(const GpuAdf& adf) {
-    return std::uint32_t(adf.mode) + layout::MODE_COUNT * std::uint32_t(adf.gradients);
+// The pipeline an uploaded ADF is traced or probed with; effects: shadows or occlusion on.
+inline std::uint32_t pipeline_variant(const GpuAdf& adf, bool effects = false) {
+    return std::uint32_t(adf.mode) + layout::MODE_COUNT * (std::uint32_t(adf.gradients) + 2u * (effects ? 1u : 0u));
 }
 
 // The layouts and shader module of one shader; its pipelines are made by ensure_variant, the

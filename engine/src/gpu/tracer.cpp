@@ -265,8 +265,14 @@ Status Tracer::record(VkCommandBuffer cmd, const TraceBinding& binding, const Gp
     params.size = glm::uvec4(binding.width, binding.height, options.max_steps | (std::uint32_t(options.view) << 16),
                              outputs | (adf.max_level << 8));
 
-    VkPipeline pipeline = impl_->pipeline.pipelines[pipeline_variant(adf)];
-    if (!pipeline) return Error{"the trace binding was made by another tracer (bind the ADF with this one)"};
+    // bind() made the plain variant; the one with shadows and occlusion compiled in is made
+    // the first time a frame asks for them.
+    const bool effects = options.soft_shadows || options.ambient_occlusion;
+    if (!impl_->pipeline.pipelines[pipeline_variant(adf)])
+        return Error{"the trace binding was made by another tracer (bind the ADF with this one)"};
+    if (Status s = ensure_variant(*impl_->context, impl_->pipeline, pipeline_variant(adf, effects)); !s)
+        return Error{"cannot create the tracer pipeline with shadows and occlusion: " + s.message()};
+    VkPipeline pipeline = impl_->pipeline.pipelines[pipeline_variant(adf, effects)];
     vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, pipeline);
     vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, impl_->pipeline.layout, 0, 1, &binding.set, 0,
                             nullptr);
