@@ -270,27 +270,22 @@ Status section_bunny_level9(Setup& setup) {
     const int level = setup.quick ? 7 : 9;
     const int size = setup.quick ? 128 : 512;
     progress(fmt("Figure 6.5: bunny at level %d", level));
-    auto mesh = load_gltf(setup.shared_dir + "/meshes/bunny.glb");
-    if (!mesh) return mesh.error();
-    auto oracle = DistanceOracle::create(mesh.value());
-    if (!oracle) return oracle.error();
-    auto caster = ExactRayCaster::create(mesh.value());
-    if (!caster) return caster.error();
-    const Camera camera = orbit_camera(Orbit{30.0f, 20.0f, 1.6f}, mesh->bbox_min, mesh->bbox_max);
-    auto exact = render_exact(*caster.value(), camera, size, size);
-    if (!exact) return exact.error();
-    const double diag = glm::length(glm::dvec3(mesh->bbox_max - mesh->bbox_min));
+    auto view = mesh_view(setup, "bunny", size);
+    if (!view) return view.error();
+    const Camera& camera = view->camera;
+    const Frame& exact = view->exact;
+    const double diag = view->diag;
     const auto tn = trilinear_normals_mode();
     const Mode modes[2] = {tn ? *tn : Mode::trilinear, Mode::pseudo_tricubic};
     std::vector<Rgba> images;
     std::vector<std::vector<std::string>> rows;
     Json j = Json::array();
     for (Mode mode : modes) {
-        auto built = build(*oracle.value(), mode, level, 1e-3);
+        auto built = build(*view->oracle, mode, level, 1e-3);
         if (!built) return built.error();
         auto frame = render_adf(setup, built->adf, camera, size, size);
         if (!frame) return frame.error();
-        auto cmp = compare_frames(frame.value(), exact.value(), diag);
+        auto cmp = compare_frames(frame.value(), exact, diag);
         if (!cmp) return cmp.error();
         images.push_back(from_frame(frame.value()));
         const FrameComparison& c = cmp.value();
@@ -304,7 +299,7 @@ Status section_bunny_level9(Setup& setup) {
         progress(fmt("  %s: %s cells, normal mean %.2f deg", to_string(mode), thousands(built->adf.nodes.size()).c_str(),
                      c.normal_angle_mean));
     }
-    images.push_back(from_frame(exact.value()));
+    images.push_back(from_frame(exact));
     if (Status s = save_png(report, "fig6_5_bunny.png", compose(images, 3)); !s) return s;
     report.section(fmt("5. Figure 6.5: the bunny at level %d, trilinear with smooth normals against pseudo-tricubic", level));
     report.text(fmt("Max level %d, max error 1e-3, %dx%d from orbit:30,20,1.6, compared with exact ray casting of the "

@@ -38,17 +38,13 @@ Result<BunnyScores> section_frame_time(Setup& setup, const MeshRuns& runs) {
     const int size = setup.quick ? 128 : 512;
     const int warmup = setup.quick ? 1 : 3, frames = setup.quick ? 5 : 12;
     progress(fmt("Frame time: bunny level 8 at %dx%d", size, size));
-    auto mesh = load_gltf(setup.shared_dir + "/meshes/bunny.glb");
-    if (!mesh) return mesh.error();
-    auto caster = ExactRayCaster::create(mesh.value());
-    if (!caster) return caster.error();
-    const Camera camera = orbit_camera(Orbit{30.0f, 20.0f, 1.6f}, mesh->bbox_min, mesh->bbox_max);
+    auto view = mesh_view(setup, "bunny", size);
+    if (!view) return view.error();
+    const Camera camera = view->camera;
     BunnyScores scores;
     scores.size = size;
-    scores.diag = glm::length(glm::dvec3(mesh->bbox_max - mesh->bbox_min));
-    auto exact = render_exact(*caster.value(), camera, size, size);
-    if (!exact) return exact.error();
-    scores.exact = std::move(exact.value());
+    scores.diag = view->diag;
+    scores.exact = std::move(view->exact);
 
     std::vector<Timed> timed;
     const std::map<std::string, Adf>& adfs = bunny_adfs(runs);
@@ -277,19 +273,14 @@ Status section_openvdb(Setup& setup, const BunnyScores& bunny) {
     for (const std::string& name : meshes) {
         progress("OpenVDB against the smallest ADF that beats it: " + name);
         const std::string path = setup.shared_dir + "/meshes/" + name + ".glb";
-        auto mesh = load_gltf(path);
-        if (!mesh) return mesh.error();
-        auto oracle = DistanceOracle::create(mesh.value());
-        if (!oracle) return oracle.error();
-        auto caster = ExactRayCaster::create(mesh.value());
-        if (!caster) return caster.error();
-        const Camera camera = orbit_camera(Orbit{30.0f, 20.0f, 1.6f}, mesh->bbox_min, mesh->bbox_max);
-        const double diag = glm::length(glm::dvec3(mesh->bbox_max - mesh->bbox_min));
-        auto exact = render_exact(*caster.value(), camera, size, size);
-        if (!exact) return exact.error();
+        auto view = mesh_view(setup, name, size);
+        if (!view) return view.error();
+        const Camera& camera = view->camera;
+        const double diag = view->diag;
+        const Frame& exact = view->exact;
         auto peer = name == "bunny" ? std::move(bunny_peer) : run_peer(setup, path, name, size, frames);
         if (!peer) return Error{peer.message()};
-        auto vdb = compare_frames(peer->frame, exact.value(), diag);
+        auto vdb = compare_frames(peer->frame, exact, diag);
         if (!vdb) return vdb.error();
         const std::size_t peer_bytes = peer->json.value("mem_bytes", std::size_t(0));
         rows.push_back(score_row(name + ": OpenVDB", peer_bytes, vdb.value()));
@@ -297,11 +288,11 @@ Status section_openvdb(Setup& setup, const BunnyScores& bunny) {
         bool met = false;
         double chosen = 0.0;
         for (double error : ladder) {
-            auto built = build(*oracle.value(), Mode::pseudo_tricubic, 8, error);
+            auto built = build(*view->oracle, Mode::pseudo_tricubic, 8, error);
             if (!built) return built.error();
             auto frame = render_adf(setup, built->adf, camera, size, size);
             if (!frame) return frame.error();
-            auto cmp = compare_frames(frame.value(), exact.value(), diag);
+            auto cmp = compare_frames(frame.value(), exact, diag);
             if (!cmp) return cmp.error();
             const std::size_t bytes = gpu_bytes(built->adf);
             Json entry = score_json(bytes, cmp.value());

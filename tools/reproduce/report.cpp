@@ -5,6 +5,9 @@
 #include <cstdarg>
 #include <cstdio>
 
+#include "vkadf/exact_render.h"
+#include "vkadf/mesh.h"
+
 namespace vkadf::reproduce {
 
 void Report::table(const std::vector<std::string>& header, const std::vector<std::vector<std::string>>& rows,
@@ -122,6 +125,23 @@ Result<Built> build(const DistanceOracle& oracle, Mode mode, int max_level, doub
                            std::to_string(max_level) + ", error " + fmt("%g", max_error) + "): " + adf.message()};
     built.adf = std::move(adf.value());
     return built;
+}
+
+Result<MeshView> mesh_view(Setup& setup, const std::string& name, int size) {
+    auto mesh = load_gltf(setup.shared_dir + "/meshes/" + name + ".glb");
+    if (!mesh) return mesh.error();
+    auto caster = ExactRayCaster::create(mesh.value());
+    if (!caster) return caster.error();
+    MeshView view;
+    auto oracle = DistanceOracle::create(mesh.value());
+    if (!oracle) return oracle.error();
+    view.oracle = std::move(oracle.value());
+    view.camera = orbit_camera(Orbit{30.0f, 20.0f, 1.6f}, mesh->bbox_min, mesh->bbox_max);
+    view.diag = glm::length(glm::dvec3(mesh->bbox_max - mesh->bbox_min));
+    auto exact = render_exact(*caster.value(), view.camera, size, size);
+    if (!exact) return exact.error();
+    view.exact = std::move(exact.value());
+    return view;
 }
 
 Result<Frame> render_adf(Setup& setup, const Adf& adf, const Camera& camera, int width, int height,

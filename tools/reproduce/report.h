@@ -12,6 +12,8 @@
 #include <nlohmann/json.hpp>
 
 #include "vkadf/adf.h"
+#include "vkadf/camera.h"
+#include "vkadf/distance.h"
 #include "vkadf/gpu.h"
 #include "vkadf/image.h"
 #include "vkadf/result.h"
@@ -90,6 +92,16 @@ struct Built {
 // strict: BuildParams::strict (117 test points against 0.75 x max error).
 Result<Built> build(const DistanceOracle& oracle, Mode mode, int max_level, double max_error, bool surface = true,
                     bool strict = false, Gradients gradients = Gradients::oct16);
+
+// A shared mesh as the image sections compare it: its exact distance, the convention's view
+// (orbit:30,20,1.6) and the exact ray-cast reference of that view.
+struct MeshView {
+    std::unique_ptr<DistanceOracle> oracle;
+    Camera camera;
+    double diag = 0.0;  // the bbox diagonal the depth errors are relative to
+    Frame exact;
+};
+Result<MeshView> mesh_view(Setup& setup, const std::string& name, int size);
 
 // Renders one frame of an ADF (uploads, renders, frees).
 Result<Frame> render_adf(Setup& setup, const Adf& adf, const Camera& camera, int width, int height,
