@@ -57,8 +57,10 @@ bool build_hash(const std::vector<Key>& keys, std::uint32_t bucket_count, std::u
     for (std::size_t i = 0; i < n; ++i) members[fill[bucket_of[i]]++] = std::uint32_t(i);
     std::vector<std::uint32_t> order(bucket_count);
     std::iota(order.begin(), order.end(), 0u);
-    std::stable_sort(order.begin(), order.end(),
-                     [&](std::uint32_t a, std::uint32_t b) { return bucket_size[a] > bucket_size[b]; });
+    // Ties by index, so the order (and with it the table) is the same on every run.
+    std::sort(order.begin(), order.end(), [&](std::uint32_t a, std::uint32_t b) {
+        return bucket_size[a] != bucket_size[b] ? bucket_size[a] > bucket_size[b] : a < b;
+    });
 
     seeds.assign(bucket_count, 0);
     slot_of_key.assign(n, 0);
