@@ -267,6 +267,7 @@ Status section_openvdb(Setup& setup, const BunnyScores& bunny) {
                                                         : std::vector<std::string>{"bunny", "fandisk", "duck", "turbine"};
     const double ladder[] = {1e-3, 5e-4, 3e-4, 2e-4, 1.5e-4, 1e-4};
     std::vector<std::vector<std::string>> rows;
+    std::vector<Rgba> images;  // per mesh: vkadf, OpenVDB, their depth errors
     Json per_mesh = Json::object();
     bool all_met = true;
     std::string summary;
@@ -282,6 +283,8 @@ Status section_openvdb(Setup& setup, const BunnyScores& bunny) {
         if (!peer) return Error{peer.message()};
         auto vdb = compare_frames(peer->frame, exact, diag);
         if (!vdb) return vdb.error();
+        peer->frame.colour = shade_normals(peer->frame, ray_frame(camera, size, size).forward);
+        Frame best;
         const std::size_t peer_bytes = peer->json.value("mem_bytes", std::size_t(0));
         rows.push_back(score_row(name + ": OpenVDB", peer_bytes, vdb.value()));
         Json tried = Json::array();
@@ -298,6 +301,7 @@ Status section_openvdb(Setup& setup, const BunnyScores& bunny) {
             Json entry = score_json(bytes, cmp.value());
             entry["max_error"] = error;
             tried.push_back(entry);
+            best = std::move(frame.value());
             if (beats(cmp.value(), vdb.value())) {
                 met = bytes <= std::size_t(1.1 * 1048576.0);
                 chosen = error;
@@ -310,6 +314,10 @@ Status section_openvdb(Setup& setup, const BunnyScores& bunny) {
             }
         }
         if (chosen == 0.0) summary += (summary.empty() ? "" : "; ") + name + ": no max error down to 1e-4 beats it";
+        images.push_back(from_frame(best));
+        images.push_back(from_frame(peer->frame));
+        images.push_back({size, size, depth_error_heat_map(best, exact, diag, 1e-3)});
+        images.push_back({size, size, depth_error_heat_map(peer->frame, exact, diag, 1e-3)});
         all_met = all_met && met;
         per_mesh[name] = {{"openvdb", score_json(peer_bytes, vdb.value())}, {"pseudo_tricubic", tried},
                           {"chosen_max_error", chosen}, {"met", met}};
@@ -319,6 +327,15 @@ Status section_openvdb(Setup& setup, const BunnyScores& bunny) {
                 "(results.json has every step). Its memory is what the GPU holds: the leafless octree, the corner "
                 "hash and 4-byte corners (fp16 distance, oct16 gradient).");
     report.table({"renderer", "MiB", "hit/miss", "depth p99", "normal mean", "normal p99"}, rows);
+    if (Status s = save_png(report, "openvdb_side_by_side.png", compose(images, 4)); !s) return s;
+    report.image("openvdb_side_by_side.png",
+                 "One row per mesh (" + [&] {
+                     std::string names;
+                     for (const std::string& n : meshes) names += (names.empty() ? "" : ", ") + n;
+                     return names;
+                 }() + "), left to right: the vkadf ADF of the table, OpenVDB's level set (its normals, "
+                       "shaded), then the depth error of each against exact ray casting (|t - t_ref| / diag, "
+                       "full scale 1e-3; white where one hits and the other misses)");
     report.goal(kOpenVdbGoal, all_met, summary);
     report.json["openvdb"] = {{"available", true},
                               {"peer", bunny_peer_json},

@@ -78,16 +78,7 @@ int cmd_compare(int argc, char** argv) {
             if (!s || !(s.value() > 0)) return fail("--heatmap-scale must be a positive number");
             scale = s.value();
         }
-        std::vector<float> values(a->depth.size());
-        for (std::size_t p = 0; p < values.size(); ++p) {
-            const bool ha = std::isfinite(a->depth[p]), hb = std::isfinite(b->depth[p]);
-            values[p] = ha && hb ? float(std::fabs(a->depth[p] - b->depth[p]) / diag.value() / scale)
-                                 : (ha != hb ? 1.0f : NAN);
-        }
-        std::vector<std::uint8_t> rgba = heat_map(values);
-        for (std::size_t p = 0; p < values.size(); ++p)
-            if (std::isfinite(a->depth[p]) != std::isfinite(b->depth[p]))
-                for (int k = 0; k < 3; ++k) rgba[4 * p + k] = 255;
+        const std::vector<std::uint8_t> rgba = depth_error_heat_map(a.value(), b.value(), diag.value(), scale);
         if (Status s = write_png(args->get("--heatmap"), a->width, a->height, rgba); !s) return fail(s.message());
     }
     const FrameComparison& r = c.value();

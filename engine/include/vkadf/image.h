@@ -48,5 +48,9 @@ Result<FrameComparison> compare_frames(const Frame& result, const Frame& referen
 std::vector<std::uint8_t> shade_normals(const Frame& frame, const glm::vec3& view_dir);
 // A heat map (0 -> dark blue, 1 -> yellow) of a per-pixel value in [0, 1]; NaN -> background.
 std::vector<std::uint8_t> heat_map(const std::vector<float>& values);
+// The depth error of `result` against `reference` as a heat map: |t - t_ref| / diag, full scale
+// at `scale`; white where one hits and the other misses. Frames of equal size with depth.
+std::vector<std::uint8_t> depth_error_heat_map(const Frame& result, const Frame& reference, double diag,
+                                               double scale = 2e-3);
 
 }  // namespace vkadf

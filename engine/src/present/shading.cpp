@@ -77,6 +77,19 @@ std::vector<std::uint8_t> shade_normals(const Frame& frame, const glm::vec3& vie
     return rgba;
 }
 
+std::vector<std::uint8_t> depth_error_heat_map(const Frame& a, const Frame& b, double diag, double scale) {
+    const std::size_t n = std::min(a.depth.size(), b.depth.size());
+    std::vector<float> values(n);
+    for (std::size_t p = 0; p < n; ++p) {
+        const bool ha = std::isfinite(a.depth[p]), hb = std::isfinite(b.depth[p]);
+        values[p] = ha && hb ? float(std::fabs(a.depth[p] - b.depth[p]) / diag / scale) : (ha != hb ? 1.0f : NAN);
+    }
+    std::vector<std::uint8_t> rgba = heat_map(values);
+    for (std::size_t p = 0; p < n; ++p)
+        if (std::isfinite(a.depth[p]) != std::isfinite(b.depth[p])) put(rgba, p, glm::vec3(1.0f));
+    return rgba;
+}
+
 std::vector<std::uint8_t> heat_map(const std::vector<float>& values) {
     // Control points (already sRGB-encoded), roughly even in lightness so that equal steps in
     // value read as equal steps in the picture: dark blue, purple, magenta, orange, yellow.
