@@ -112,20 +112,12 @@ Hit trace(vec3 o, vec3 d) {
     }
     if (!h.hit) return h;
 
-    // Secant steps on g(t) = F(o + t d) from the last two samples, on the hit cell, values
-    // only; then one full reconstruction for the normal.
-    float t_lo = t_prev, t_hi = t + 4.0 * eps;
-    float t0 = t_prev, f0 = f_prev, t1 = t, f1 = f_hit;
-    for (int i = 0; i < 2; ++i) {
-        float denominator = f1 - f0;
-        if (abs(denominator) < 1e-12) break;
-        float t2 = clamp(t1 - f1 * (t1 - t0) / denominator, t_lo, t_hi);
-        t0 = t1;
-        f0 = f1;
-        t1 = t2;
-        f1 = reconstruct_value(cell, cell_uvw(leaf, o + t1 * d), leaf.size);
-    }
-    t = t1;
+    // One secant step on g(t) = F(o + t d) from the last two samples, then one full
+    // reconstruction for the normal. A second step changed no image score (bunny at 1e-3 and
+    // 2e-4) and cost 4% of the frame.
+    float denominator = f_hit - f_prev;
+    if (abs(denominator) >= 1e-12)
+        t = clamp(t - f_hit * (t - t_prev) / denominator, t_prev, t + 4.0 * eps);
     vec4 f = reconstruct(cell, cell_uvw(leaf, o + t * d), leaf.size);
     h.t = t;
     h.normal = normalize(f.yzw);
