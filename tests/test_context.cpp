@@ -326,7 +326,7 @@ TEST(Resources, BufferAndImageRoundTrips) {
     ASSERT_TRUE(context);
     std::mt19937 random(7);
 
-    // A 3D RGBA16F image of awkward size, as the corner image is used.
+    // A 3D RGBA16F image of awkward size.
     const VkExtent3D extent{5, 3, 4};
     auto image = create_image(*context, VK_IMAGE_TYPE_3D, VK_FORMAT_R16G16B16A16_SFLOAT, extent,
                               VK_IMAGE_USAGE_SAMPLED_BIT | VK_IMAGE_USAGE_TRANSFER_DST_BIT |
@@ -388,10 +388,6 @@ TEST(Resources, BufferAndImageRoundTrips) {
     ASSERT_FALSE(empty);
     EXPECT_NE(empty.message().find("empty buffer"), std::string::npos) << empty.message();
 
-    auto sampler = create_nearest_sampler(*context);
-    ASSERT_TRUE(sampler) << sampler.message();
-    destroy_sampler(*context, *sampler);
-    EXPECT_EQ(*sampler, VK_NULL_HANDLE);
     expect_validation_clean(*context);
 }
 

@@ -218,13 +218,13 @@ void print_adf_summary(const Adf& adf) {
     std::printf("max error %.3g of the root side (%.4g world units); root cube min (%.4g, %.4g, %.4g), side %.4g\n",
                 adf.max_error, adf.max_error * adf.root_size, adf.root_min.x, adf.root_min.y, adf.root_min.z,
                 adf.root_size);
-    const GpuFootprint gpu = gpu_footprint(adf);
+    const Json& gpu = j["gpu"];  // adf_json() encoded the GPU layout once already
     const double mib = 1024.0 * 1024.0;
     std::printf("GPU memory %.3f MiB: octree %.3f, corner hash %.3f, %zu corners of surface leaves in %zu slots of "
                 "%u bytes (%s gradients) %.3f\n",
-                double(gpu.bytes()) / mib, double(gpu.node_bytes) / mib, double(gpu.hash_bytes) / mib, gpu.corners,
-                gpu.slots, bytes_per_corner(adf.mode, adf.gradients),
-                adf.mode == Mode::trilinear ? "no" : to_string(adf.gradients), double(gpu.corner_bytes) / mib);
+                double(j["bytes"]) / mib, double(gpu["node_bytes"]) / mib, double(gpu["hash_bytes"]) / mib,
+                std::size_t(gpu["surface_corners"]), std::size_t(gpu["slots"]), bytes_per_corner(adf.mode, adf.gradients),
+                adf.mode == Mode::trilinear ? "no" : to_string(adf.gradients), double(gpu["corner_bytes"]) / mib);
 }
 
 void print_build_stats(const BuildStats& stats, const Adf& adf) {

@@ -23,8 +23,8 @@ inline bool is_known_mode(std::uint32_t mode) { return mode < kModeCount; }
 const char* to_string(Mode mode);
 Result<Mode> parse_mode(const std::string& text);
 // How corner gradients are stored on the GPU (shaders/layout.h, "Corner samples"): oct16 is a
-// unit vector in 16 bits (mean error 0.32 deg, max 0.63 deg), half the memory of fp16, which
-// keeps three fp16 components (the chapter's precision, about 0.02 deg). Trilinear stores no
+// unit vector in 16 bits (mean error 0.32 deg, max 0.63 deg: test_gpu_layout), half the
+// memory of fp16, which keeps three fp16 components (the chapter's precision). Trilinear stores no
 // gradients and ignores it.
 enum class Gradients : std::uint32_t { oct16 = 0, fp16 = 1 };
 const char* to_string(Gradients gradients);

@@ -482,27 +482,4 @@ Status read_image_2d(Context& context, const GpuImage& image, VkImageLayout curr
     return read_image(context, image, current, out);
 }
 
-Result<VkSampler> create_nearest_sampler(Context& context) {
-    VkSamplerCreateInfo info{};
-    info.sType = VK_STRUCTURE_TYPE_SAMPLER_CREATE_INFO;
-    info.magFilter = VK_FILTER_NEAREST;
-    info.minFilter = VK_FILTER_NEAREST;
-    info.mipmapMode = VK_SAMPLER_MIPMAP_MODE_NEAREST;
-    info.addressModeU = VK_SAMPLER_ADDRESS_MODE_CLAMP_TO_EDGE;
-    info.addressModeV = VK_SAMPLER_ADDRESS_MODE_CLAMP_TO_EDGE;
-    info.addressModeW = VK_SAMPLER_ADDRESS_MODE_CLAMP_TO_EDGE;
-    info.maxLod = 0.0f;
-    VkSampler sampler = VK_NULL_HANDLE;
-    if (auto s = vk_check(vkCreateSampler(context.device(), &info, context.allocator(), &sampler),
-                          "vkCreateSampler (nearest sampler)");
-        !s)
-        return s.error();
-    return sampler;
-}
-
-void destroy_sampler(Context& context, VkSampler& sampler) {
-    if (sampler) vkDestroySampler(context.device(), sampler, context.allocator());
-    sampler = VK_NULL_HANDLE;
-}
-
 }  // namespace vkadf

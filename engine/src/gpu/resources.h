@@ -126,9 +126,5 @@ Status read_image(Context& context, const GpuImage& image, VkImageLayout current
 Status read_image_2d(Context& context, const GpuImage& image, VkImageLayout current,
                      std::vector<std::uint8_t>& out);
 
-// A sampler with nearest filtering, no mipmaps and clamp-to-edge addressing (normalized
-// coordinates): for texelFetch / exact texel reads of the corner image.
-Result<VkSampler> create_nearest_sampler(Context& context);
-void destroy_sampler(Context& context, VkSampler& sampler);
 
 }  // namespace vkadf
