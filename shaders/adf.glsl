@@ -8,9 +8,7 @@
 
 layout(constant_id = 0) const uint MODE = MODE_PSEUDO_TRICUBIC;
 layout(constant_id = 1) const uint GRADIENTS = GRADIENTS_OCT16;
-// uints per slot of the value and gradient (trilinear: half a uint, handled apart).
-const uint VALUE_WORDS = GRADIENTS == GRADIENTS_FP16 ? 2u : 1u;
-const uint SLOT_WORDS = MODE == MODE_TRICUBIC ? VALUE_WORDS + 2u : VALUE_WORDS;
+
 
 layout(std430, set = 0, binding = BINDING_NODES) readonly buffer Nodes {
     AdfHeader header;
@@ -80,14 +78,15 @@ struct Cell {
 vec4 corner_value(uint slot) {
     if (MODE == MODE_TRILINEAR)
         return vec4(unpackHalf2x16(corner_slots[slot >> 1u] >> (16u * (slot & 1u))).x, 0.0, 0.0, 0.0);
-    uint at = SLOT_WORDS * slot;
+    uint at = slot_halves(MODE, GRADIENTS) / 2u * slot;
     uint word = corner_slots[at];
     if (GRADIENTS == GRADIENTS_FP16) return vec4(unpackHalf2x16(word), unpackHalf2x16(corner_slots[at + 1u]));
     return vec4(unpackHalf2x16(word).x, decode_octahedral(octahedral_coordinates(word)));
 }
 
 vec4 corner_partials(uint slot) {
-    uint at = SLOT_WORDS * slot + VALUE_WORDS;
+    // The partials follow the value and gradient, which take what a pseudo-tricubic slot does.
+    uint at = slot_halves(MODE, GRADIENTS) / 2u * slot + slot_halves(MODE_PSEUDO_TRICUBIC, GRADIENTS) / 2u;
     return vec4(unpackHalf2x16(corner_slots[at]), unpackHalf2x16(corner_slots[at + 1u]));
 }
 

@@ -104,6 +104,13 @@ VKADF_CONST MAX_CORNERS = 1u << 28;  // corner samples one ADF may hold (a file,
 #define VKADF_FN
 #endif
 
+// Half-uints (16 bits) per corner slot, from the table above: the one size both sides use.
+VKADF_FN uint slot_halves(uint mode, uint gradients) {
+    if (mode == MODE_TRILINEAR) return 1u;
+    uint value_and_gradient = gradients == GRADIENTS_FP16 ? 4u : 2u;
+    return mode == MODE_TRICUBIC ? value_and_gradient + 4u : value_and_gradient;
+}
+
 // lowbias32 (Chris Wellons' hash-prospector): a bijection on 32 bits with low bias.
 VKADF_FN uint hash_mix(uint x) {
     x ^= x >> 16u;

@@ -26,7 +26,9 @@ constexpr std::uint32_t kSeedCount = 1u << 16;
 constexpr double kKeysPerBucket = 4.0;
 
 // uints per slot, times 2 (a trilinear slot is half a uint): layout.h, "Corner samples".
-std::uint32_t words_per_slot_x2(Mode mode, Gradients gradients) { return bytes_per_corner(mode, gradients) / 2; }
+std::uint32_t words_per_slot_x2(Mode mode, Gradients gradients) {
+    return L::slot_halves(std::uint32_t(mode), std::uint32_t(gradients));
+}
 
 std::uint32_t kind_of(std::uint32_t word) {
     switch (word >> L::NODE_TYPE_SHIFT) {

@@ -1,6 +1,7 @@
 #include <algorithm>
 #include <cctype>
 
+#include "shaders/layout.h"
 #include "vkadf/adf.h"
 
 namespace vkadf {
@@ -48,14 +49,7 @@ std::uint32_t values_per_corner(Mode mode) {
 }
 
 std::uint32_t bytes_per_corner(Mode mode, Gradients gradients) {
-    const std::uint32_t value_and_gradient = gradients == Gradients::fp16 ? 8 : 4;
-    switch (mode) {
-        case Mode::trilinear: return 2;
-        case Mode::pseudo_tricubic: return value_and_gradient;
-        case Mode::tricubic: return value_and_gradient + 8;
-        case Mode::trilinear_normals: return value_and_gradient;
-    }
-    return 0;
+    return 2 * layout::slot_halves(std::uint32_t(mode), std::uint32_t(gradients));
 }
 
 }  // namespace vkadf
