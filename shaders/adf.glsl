@@ -10,13 +10,19 @@ layout(constant_id = 0) const uint MODE = MODE_PSEUDO_TRICUBIC;
 layout(constant_id = 1) const uint GRADIENTS = GRADIENTS_OCT16;
 
 
-layout(std430, set = 0, binding = BINDING_NODES) readonly buffer Nodes {
-    AdfHeader header;
-    uint entries[ENTRY_CELLS];
-    uvec2 nodes[];
-};
-layout(std430, set = 0, binding = BINDING_BUCKETS) readonly buffer Buckets { uint bucket_seeds[]; };
-layout(std430, set = 0, binding = BINDING_CORNERS) readonly buffer Corners { uint corner_slots[]; };
+layout(set = 0, binding = BINDING_NODES) uniform usamplerBuffer node_texels;
+layout(set = 0, binding = BINDING_BUCKETS) uniform usamplerBuffer bucket_texels;
+layout(set = 0, binding = BINDING_CORNERS) uniform usamplerBuffer corner_texels;
+
+// The buffers as layout.h describes them (texel indices are in range: see find_leaf()).
+uvec4 header_hash() { return uvec4(texelFetch(node_texels, 2).xy, texelFetch(node_texels, 3).xy); }
+uint entry_at(uint i) {
+    uvec2 pair = texelFetch(node_texels, int(ENTRY_TEXELS + (i >> 1u))).xy;
+    return (i & 1u) != 0u ? pair.y : pair.x;
+}
+uvec2 node_at(uint n) { return texelFetch(node_texels, int(NODE_TEXELS + n)).xy; }
+uint bucket_word(uint i) { return texelFetch(bucket_texels, int(i)).x; }
+uint corner_word(uint i) { return texelFetch(corner_texels, int(i)).x; }
 
 struct Leaf {
     uint type;       // KIND_SURFACE or KIND_EMPTY
@@ -40,14 +46,14 @@ Leaf find_leaf(vec3 local) {
     const uint full = 1u << MAX_LEVEL;
     uvec3 q = min(uvec3(local * float(full)), uvec3(full - 1u));
     uvec3 e = q >> (MAX_LEVEL - ENTRY_LEVEL);
-    uint entry = entries[e.x + ENTRY_SIDE * (e.y + ENTRY_SIDE * e.z)];
+    uint entry = entry_at(e.x + ENTRY_SIDE * (e.y + ENTRY_SIDE * e.z));
     uint kind = entry & 3u;
     uint level = (entry >> 2u) & 15u;
     uint node = entry >> ENTRY_NODE_SHIFT;
     for (; level < MAX_LEVEL && kind == KIND_INTERNAL; ++level) {
         uint shift = MAX_LEVEL - 1u - level;
         uint child = ((q.x >> shift) & 1u) | (((q.y >> shift) & 1u) << 1) | (((q.z >> shift) & 1u) << 2);
-        uvec2 n = nodes[node];
+        uvec2 n = node_at(node);
         kind = (n.x >> (2u * child)) & 3u;
         node = n.y + bitCount(n.x & KIND_INTERNAL_BITS & ((1u << (2u * child)) - 1u));
     }
@@ -62,11 +68,12 @@ Leaf find_leaf(vec3 local) {
     return r;
 }
 
-// The slot of the corner at grid position p (layout.h: "Corner samples").
-uint corner_slot(uvec3 p) {
-    uint bucket = reduce_range(corner_hash(p.x, p.y, p.z, 0u), header.hash.x);
-    uint seed = (bucket_seeds[bucket >> 1u] >> (16u * (bucket & 1u))) & 0xFFFFu;
-    return reduce_range(corner_hash(p.x, p.y, p.z, seed + 1u), header.hash.y);
+// The slot of the corner at grid position p (layout.h: "Corner samples"); counts: the
+// header's bucket and slot counts.
+uint corner_slot(uvec3 p, uvec2 counts) {
+    uint bucket = reduce_range(corner_hash(p.x, p.y, p.z, 0u), counts.x);
+    uint seed = (bucket_word(bucket >> 1u) >> (16u * (bucket & 1u))) & 0xFFFFu;
+    return reduce_range(corner_hash(p.x, p.y, p.z, seed + 1u), counts.y);
 }
 
 // Corner c = i + 2j + 4k: v = (f, fx, fy, fz), m = (fxy, fxz, fyz, fxyz) (tricubic only).
@@ -77,17 +84,17 @@ struct Cell {
 
 vec4 corner_value(uint slot) {
     if (MODE == MODE_TRILINEAR)
-        return vec4(unpackHalf2x16(corner_slots[slot >> 1u] >> (16u * (slot & 1u))).x, 0.0, 0.0, 0.0);
+        return vec4(unpackHalf2x16(corner_word(slot >> 1u) >> (16u * (slot & 1u))).x, 0.0, 0.0, 0.0);
     uint at = slot_halves(MODE, GRADIENTS) / 2u * slot;
-    uint word = corner_slots[at];
-    if (GRADIENTS == GRADIENTS_FP16) return vec4(unpackHalf2x16(word), unpackHalf2x16(corner_slots[at + 1u]));
+    uint word = corner_word(at);
+    if (GRADIENTS == GRADIENTS_FP16) return vec4(unpackHalf2x16(word), unpackHalf2x16(corner_word(at + 1u)));
     return vec4(unpackHalf2x16(word).x, decode_octahedral(octahedral_coordinates(word)));
 }
 
 vec4 corner_partials(uint slot) {
     // The partials follow the value and gradient, which take what a pseudo-tricubic slot does.
     uint at = slot_halves(MODE, GRADIENTS) / 2u * slot + slot_halves(MODE_PSEUDO_TRICUBIC, GRADIENTS) / 2u;
-    return vec4(unpackHalf2x16(corner_slots[at]), unpackHalf2x16(corner_slots[at + 1u]));
+    return vec4(unpackHalf2x16(corner_word(at)), unpackHalf2x16(corner_word(at + 1u)));
 }
 
 // The leaf's 8 corners, each found by its position. Written out corner by corner (no loop):
@@ -96,14 +103,15 @@ Cell load_cell(Leaf leaf) {
     Cell cell;
     uint shift = MAX_LEVEL - leaf.level;
     uvec3 p0 = leaf.cell << shift, p1 = (leaf.cell + 1u) << shift;
-    uint s0 = corner_slot(uvec3(p0.x, p0.y, p0.z));
-    uint s1 = corner_slot(uvec3(p1.x, p0.y, p0.z));
-    uint s2 = corner_slot(uvec3(p0.x, p1.y, p0.z));
-    uint s3 = corner_slot(uvec3(p1.x, p1.y, p0.z));
-    uint s4 = corner_slot(uvec3(p0.x, p0.y, p1.z));
-    uint s5 = corner_slot(uvec3(p1.x, p0.y, p1.z));
-    uint s6 = corner_slot(uvec3(p0.x, p1.y, p1.z));
-    uint s7 = corner_slot(uvec3(p1.x, p1.y, p1.z));
+    uvec2 counts = header_hash().xy;  // buckets, slots
+    uint s0 = corner_slot(uvec3(p0.x, p0.y, p0.z), counts);
+    uint s1 = corner_slot(uvec3(p1.x, p0.y, p0.z), counts);
+    uint s2 = corner_slot(uvec3(p0.x, p1.y, p0.z), counts);
+    uint s3 = corner_slot(uvec3(p1.x, p1.y, p0.z), counts);
+    uint s4 = corner_slot(uvec3(p0.x, p0.y, p1.z), counts);
+    uint s5 = corner_slot(uvec3(p1.x, p0.y, p1.z), counts);
+    uint s6 = corner_slot(uvec3(p0.x, p1.y, p1.z), counts);
+    uint s7 = corner_slot(uvec3(p1.x, p1.y, p1.z), counts);
     cell.v[0] = corner_value(s0);
     cell.v[1] = corner_value(s1);
     cell.v[2] = corner_value(s2);

@@ -75,6 +75,13 @@ struct AdfHeader {
     uvec4 hash;  // x: bucket count, y: slot count, z: gradient format (GRADIENTS_*), w: 0
 };
 
+// Shaders read the node buffer as a texel buffer of uvec2 (R32G32_UINT): the header is texels
+// 0-3, entry i is component i % 2 of texel ENTRY_TEXELS + i / 2, and internal node n is texel
+// NODE_TEXELS + n.
+VKADF_CONST HEADER_TEXELS = 4u;
+VKADF_CONST ENTRY_TEXELS = HEADER_TEXELS;
+VKADF_CONST NODE_TEXELS = ENTRY_TEXELS + ENTRY_CELLS / 2u;
+
 // ---- Corner samples: a perfect hash of corner positions -------------------------------------
 // A corner is named by its position p on the grid of level MAX_LEVEL (0 <= p <= 2^MAX_LEVEL on
 // each axis): a leaf of level L at integer cell position o has corner c = i + 2j + 4k at
@@ -163,9 +170,12 @@ VKADF_FN vec3 decode_octahedral(vec2 e) {
 }
 
 // ---- Descriptor bindings (set 0) --------------------------------------------------------------
-VKADF_CONST BINDING_NODES = 0u;    // storage buffer: AdfHeader, then uvec2 internal nodes
-VKADF_CONST BINDING_BUCKETS = 1u;  // storage buffer: uint, two 16-bit corner-hash seeds each
-VKADF_CONST BINDING_CORNERS = 2u;  // storage buffer: uint, the corner slots
+// The ADF is three uniform texel buffers, not storage buffers: lavapipe loads a storage buffer
+// lane by lane in a branchy loop, but fetches texels as one straight-line gather, which took a
+// quarter off the pseudo-tricubic frame. Texel buffers also allow 4x the elements there.
+VKADF_CONST BINDING_NODES = 0u;    // uniform texel buffer R32G32_UINT: header, entries, nodes
+VKADF_CONST BINDING_BUCKETS = 1u;  // uniform texel buffer R32_UINT: two 16-bit corner-hash seeds each
+VKADF_CONST BINDING_CORNERS = 2u;  // uniform texel buffer R32_UINT: the corner slots
 VKADF_CONST BINDING_COLOUR = 3u;   // trace: storage image rgba8, the shaded colour
 VKADF_CONST BINDING_DEPTH = 4u;    // trace: storage image r32f, t along the unit ray (world)
 VKADF_CONST BINDING_NORMAL = 5u;   // trace: storage image rgba32f, unit normal (world), w = hit

@@ -106,6 +106,7 @@ struct GpuBuffer {
     VkBuffer buffer = VK_NULL_HANDLE;
     VkDeviceMemory memory = VK_NULL_HANDLE;
     VkDeviceSize size = 0;
+    VkBufferView view = VK_NULL_HANDLE;  // the whole buffer, for texel buffers (else null)
 };
 struct GpuImage {
     VkImage image = VK_NULL_HANDLE;
@@ -118,7 +119,8 @@ struct GpuImage {
 
 // An ADF on the device. The caller owns it and frees it with destroy_gpu_adf() before the
 // context goes. After upload all its buffers are visible to compute shaders (the upload
-// waits for its own transfer).
+// waits for its own transfer). The three buffers are uniform texel buffers, each with its
+// view (formats and contents in shaders/layout.h).
 struct GpuAdf {
     Mode mode = Mode::pseudo_tricubic;
     Gradients gradients = Gradients::oct16;

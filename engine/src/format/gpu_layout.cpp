@@ -297,6 +297,10 @@ Result<GpuLayout> encode_gpu_layout(const Adf& adf) {
     return gpu;
 }
 
+// The shaders read the node buffer as uvec2 texels (layout.h): the header and the entry grid
+// must fill whole texels.
+static_assert(sizeof(L::AdfHeader) == 8 * L::HEADER_TEXELS && L::ENTRY_CELLS % 2 == 0);
+
 std::vector<std::uint8_t> GpuLayout::node_buffer() const {
     std::vector<std::uint8_t> bytes(node_bytes());
     std::uint8_t* at = bytes.data();

@@ -14,7 +14,9 @@ namespace L = layout;
 Result<ProbeResults> probe_field(Context& context, const GpuAdf& adf, const std::vector<glm::vec3>& points) {
     if (points.empty()) return ProbeResults{};
     VkDevice device = context.device();
-    const std::vector<VkDescriptorType> types(6, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER);
+    std::vector<VkDescriptorType> types(6, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER);
+    types[L::BINDING_NODES] = types[L::BINDING_BUCKETS] = types[L::BINDING_CORNERS] =
+        VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER;
     auto pipeline = create_compute_pipeline(context, probe_comp_spirv, sizeof(probe_comp_spirv), types,
                                             sizeof(L::ProbeParams));
     if (!pipeline) return pipeline.error();
@@ -50,11 +52,11 @@ Result<ProbeResults> probe_field(Context& context, const GpuAdf& adf, const std:
     auto* dst = static_cast<glm::vec4*>(input.mapped);
     for (std::size_t i = 0; i < points.size(); ++i) dst[i] = glm::vec4(points[i], 1.0f);
 
-    VkDescriptorPoolSize sizes[] = {{VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 6}};
+    VkDescriptorPoolSize sizes[] = {{VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 3}, {VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, 3}};
     VkDescriptorPoolCreateInfo pool_info{};
     pool_info.sType = VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO;
     pool_info.maxSets = 1;
-    pool_info.poolSizeCount = 1;
+    pool_info.poolSizeCount = 2;
     pool_info.pPoolSizes = sizes;
     if (Status st = vk_check(vkCreateDescriptorPool(device, &pool_info, context.allocator(), &pool), "probe pool"); !st)
         return fail(st);
@@ -66,22 +68,26 @@ Result<ProbeResults> probe_field(Context& context, const GpuAdf& adf, const std:
     VkDescriptorSet set = VK_NULL_HANDLE;
     if (Status st = vk_check(vkAllocateDescriptorSets(device, &alloc, &set), "probe set"); !st) return fail(st);
 
-    VkDescriptorBufferInfo buffers[6] = {{adf.nodes.buffer, 0, VK_WHOLE_SIZE},
-                                         {adf.buckets.buffer, 0, VK_WHOLE_SIZE},
-                                         {adf.corners.buffer, 0, VK_WHOLE_SIZE},
-                                         {input.buffer.buffer, 0, VK_WHOLE_SIZE},
+    const VkBufferView views[3] = {adf.nodes.view, adf.buckets.view, adf.corners.view};
+    const std::uint32_t view_bindings[3] = {L::BINDING_NODES, L::BINDING_BUCKETS, L::BINDING_CORNERS};
+    VkDescriptorBufferInfo buffers[3] = {{input.buffer.buffer, 0, VK_WHOLE_SIZE},
                                          {output.buffer.buffer, 0, VK_WHOLE_SIZE},
                                          {nodes.buffer.buffer, 0, VK_WHOLE_SIZE}};
-    const std::uint32_t buffer_bindings[6] = {L::BINDING_NODES,        L::BINDING_BUCKETS,       L::BINDING_CORNERS,
-                                              L::BINDING_PROBE_POINTS, L::BINDING_PROBE_RESULTS, L::BINDING_PROBE_CELLS};
+    const std::uint32_t buffer_bindings[3] = {L::BINDING_PROBE_POINTS, L::BINDING_PROBE_RESULTS, L::BINDING_PROBE_CELLS};
     VkWriteDescriptorSet writes[6] = {};
     for (int i = 0; i < 6; ++i) {
         writes[i].sType = VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET;
         writes[i].dstSet = set;
         writes[i].descriptorCount = 1;
-        writes[i].dstBinding = buffer_bindings[i];
-        writes[i].descriptorType = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
-        writes[i].pBufferInfo = &buffers[i];
+        if (i < 3) {
+            writes[i].dstBinding = view_bindings[i];
+            writes[i].descriptorType = VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER;
+            writes[i].pTexelBufferView = &views[i];
+        } else {
+            writes[i].dstBinding = buffer_bindings[i - 3];
+            writes[i].descriptorType = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
+            writes[i].pBufferInfo = &buffers[i - 3];
+        }
     }
     vkUpdateDescriptorSets(device, 6, writes, 0, nullptr);
 

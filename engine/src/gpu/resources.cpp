@@ -140,9 +140,35 @@ Result<GpuBuffer> create_buffer(Context& context, VkDeviceSize size, VkBufferUsa
 }
 
 void destroy_buffer(Context& context, GpuBuffer& buffer) {
+    if (buffer.view) vkDestroyBufferView(context.device(), buffer.view, context.allocator());
     if (buffer.buffer) vkDestroyBuffer(context.device(), buffer.buffer, context.allocator());
     if (buffer.memory) vkFreeMemory(context.device(), buffer.memory, context.allocator());
     buffer = GpuBuffer{};
+}
+
+Status create_texel_view(Context& context, GpuBuffer& buffer, VkFormat format, const char* what) {
+    const std::uint32_t bytes_per_texel = texel_bytes(format);
+    if (bytes_per_texel == 0 || buffer.size % bytes_per_texel != 0)
+        return Error{std::string("cannot view the ") + what + " as texels: its size is not a whole number of texels"};
+    VkFormatProperties properties{};
+    vkGetPhysicalDeviceFormatProperties(context.physical_device(), format, &properties);
+    if (!(properties.bufferFeatures & VK_FORMAT_FEATURE_UNIFORM_TEXEL_BUFFER_BIT))
+        return Error{context.device_name() + " cannot read format " + std::to_string(int(format)) +
+                     " from a uniform texel buffer, which vkadf needs for the " + what};
+    const std::uint64_t texels = buffer.size / bytes_per_texel;
+    const std::uint32_t limit = context.properties().limits.maxTexelBufferElements;
+    if (texels > limit)
+        return Error{std::string("the ") + what + " (" + format_bytes(buffer.size) + ", " + std::to_string(texels) +
+                     " texels) exceeds " + context.device_name() + "'s texel-buffer limit of " +
+                     std::to_string(limit) + " texels; build with a lower max level or a larger max error"};
+    VkBufferViewCreateInfo info{};
+    info.sType = VK_STRUCTURE_TYPE_BUFFER_VIEW_CREATE_INFO;
+    info.buffer = buffer.buffer;
+    info.format = format;
+    info.offset = 0;
+    info.range = VK_WHOLE_SIZE;
+    return vk_check(vkCreateBufferView(context.device(), &info, context.allocator(), &buffer.view),
+                    std::string("vkCreateBufferView (") + what + ")");
 }
 
 Result<HostBuffer> create_host_buffer(Context& context, VkDeviceSize size,

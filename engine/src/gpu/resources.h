@@ -39,7 +39,11 @@ std::string format_bytes(std::uint64_t bytes);
 Result<GpuBuffer> create_buffer(Context& context, VkDeviceSize size, VkBufferUsageFlags usage,
                                 VkMemoryPropertyFlags properties,
                                 const char* what = "buffer");
+// Also destroys the buffer's view, if it has one.
 void destroy_buffer(Context& context, GpuBuffer& buffer);
+// Gives `buffer` a view of all of it as texels of `format`, after checking that the device can
+// read that format from a uniform texel buffer and that the buffer is within its texel limit.
+Status create_texel_view(Context& context, GpuBuffer& buffer, VkFormat format, const char* what);
 
 // A host-visible, host-coherent buffer that stays mapped for its whole life (host-cached
 // memory preferred, for read-back): parameter data, staging, results read by the CPU.

@@ -53,8 +53,8 @@ Result<std::unique_ptr<Tracer>> Tracer::create(Context& context) {
     auto impl = std::make_unique<Impl>();
     impl->context = &context;
     const std::vector<VkDescriptorType> bindings = {
-        VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
-        VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_IMAGE,
+        VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER,
+        VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_IMAGE,
         VK_DESCRIPTOR_TYPE_STORAGE_IMAGE, VK_DESCRIPTOR_TYPE_STORAGE_IMAGE,
         VK_DESCRIPTOR_TYPE_STORAGE_IMAGE, VK_DESCRIPTOR_TYPE_STORAGE_IMAGE};
     auto pipeline = create_compute_pipeline(context, trace_comp_spirv, sizeof(trace_comp_spirv), bindings,
@@ -82,7 +82,7 @@ Result<std::unique_ptr<Tracer>> Tracer::create(Context& context) {
         return s.error();
 
     VkDescriptorPoolSize sizes[] = {
-        {VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 3 * kMaxBindings},
+        {VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, 3 * kMaxBindings},
         {VK_DESCRIPTOR_TYPE_STORAGE_IMAGE, 5 * kMaxBindings},
     };
     VkDescriptorPoolCreateInfo pool_info{};
@@ -99,7 +99,7 @@ Result<std::unique_ptr<Tracer>> Tracer::create(Context& context) {
 }
 
 Result<TraceBinding> Tracer::bind(const GpuAdf& adf, const TraceTargets& targets) {
-    if (!adf.nodes.buffer || !adf.buckets.buffer || !adf.corners.buffer)
+    if (!adf.nodes.view || !adf.buckets.view || !adf.corners.view)
         return Error{"cannot bind an ADF that is not uploaded"};
     if (!targets.colour) return Error{"the colour target needs an image view"};
     if (Status s = ensure_variant(*impl_->context, impl_->pipeline, pipeline_variant(adf)); !s)
@@ -118,9 +118,6 @@ Result<TraceBinding> Tracer::bind(const GpuAdf& adf, const TraceTargets& targets
         !s)
         return s.error();
 
-    VkDescriptorBufferInfo nodes{adf.nodes.buffer, 0, VK_WHOLE_SIZE};
-    VkDescriptorBufferInfo buckets{adf.buckets.buffer, 0, VK_WHOLE_SIZE};
-    VkDescriptorBufferInfo corners{adf.corners.buffer, 0, VK_WHOLE_SIZE};
     auto or_placeholder = [](VkImageView view, const GpuImage& placeholder) {
         return view ? view : placeholder.view;
     };
@@ -137,13 +134,11 @@ Result<TraceBinding> Tracer::bind(const GpuAdf& adf, const TraceTargets& targets
         writes[i].dstBinding = i;
         writes[i].descriptorCount = 1;
     }
-    writes[L::BINDING_NODES].descriptorType = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
-    writes[L::BINDING_NODES].pBufferInfo = &nodes;
-    writes[L::BINDING_BUCKETS].descriptorType = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
-    writes[L::BINDING_BUCKETS].pBufferInfo = &buckets;
-    writes[L::BINDING_CORNERS].descriptorType = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
-    writes[L::BINDING_CORNERS].pImageInfo = nullptr;
-    writes[L::BINDING_CORNERS].pBufferInfo = &corners;
+    for (auto [at, view] : {std::pair{L::BINDING_NODES, &adf.nodes.view}, std::pair{L::BINDING_BUCKETS, &adf.buckets.view},
+                            std::pair{L::BINDING_CORNERS, &adf.corners.view}}) {
+        writes[at].descriptorType = VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER;
+        writes[at].pTexelBufferView = view;
+    }
     for (std::uint32_t i = 0; i < 5; ++i) {
         writes[L::BINDING_COLOUR + i].descriptorType = VK_DESCRIPTOR_TYPE_STORAGE_IMAGE;
         writes[L::BINDING_COLOUR + i].pImageInfo = &images[i];

@@ -1,5 +1,5 @@
 // An ADF onto the device: the GPU layout (format/gpu_layout.h: header, entry grid and nodes,
-// corner-hash seeds, corner slots) into three storage buffers, as shaders/layout.h says.
+// corner-hash seeds, corner slots) into three uniform texel buffers, as shaders/layout.h says.
 #include <cstring>
 #include <string>
 #include <vector>
@@ -26,19 +26,20 @@ Result<GpuAdf> upload_adf(Context& context, const Adf& adf) {
         std::size_t bytes;
         const char* what;
         GpuBuffer GpuAdf::*buffer;
+        VkFormat format;  // of its texels (layout.h: "Descriptor bindings")
     };
-    const Part parts[] = {{node_bytes.data(), node_bytes.size(), "node", &GpuAdf::nodes},
-                          {arrays.buckets.data(), arrays.bucket_bytes(), "corner-hash", &GpuAdf::buckets},
-                          {arrays.corners.data(), arrays.corner_bytes(), "corner", &GpuAdf::corners}};
+    const Part parts[] = {
+        {node_bytes.data(), node_bytes.size(), "node buffer", &GpuAdf::nodes, VK_FORMAT_R32G32_UINT},
+        {arrays.buckets.data(), arrays.bucket_bytes(), "corner-hash buffer", &GpuAdf::buckets, VK_FORMAT_R32_UINT},
+        {arrays.corners.data(), arrays.corner_bytes(), "corner buffer", &GpuAdf::corners, VK_FORMAT_R32_UINT}};
 
-    // Device limits that validate() cannot know about.
-    const VkPhysicalDeviceLimits& limits = context.properties().limits;
+    // Device limits that validate() cannot know about, before anything is allocated.
+    const std::uint32_t max_texels = context.properties().limits.maxTexelBufferElements;
     for (const Part& part : parts)
-        if (part.bytes > limits.maxStorageBufferRange)
-            return Error{std::string("cannot upload the ADF: its ") + part.what + " buffer (" +
-                         format_bytes(part.bytes) + ") exceeds " + context.device_name() +
-                         "'s storage-buffer limit of " + format_bytes(limits.maxStorageBufferRange) +
-                         "; build with a lower max level or a larger max error"};
+        if (part.bytes / texel_bytes(part.format) > max_texels)
+            return Error{std::string("cannot upload the ADF: its ") + part.what + " (" + format_bytes(part.bytes) +
+                         ") exceeds " + context.device_name() + "'s texel-buffer limit of " +
+                         std::to_string(max_texels) + " texels; build with a lower max level or a larger max error"};
 
     GpuAdf gpu;
     gpu.mode = adf.mode;
@@ -51,15 +52,19 @@ Result<GpuAdf> upload_adf(Context& context, const Adf& adf) {
     gpu.bbox_max = adf.bbox_max;
 
     // TRANSFER_SRC on everything: tests and tools read the ADF back to check it.
-    const VkBufferUsageFlags usage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_SRC_BIT;
+    const VkBufferUsageFlags usage = VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_SRC_BIT;
     for (const Part& part : parts) {
-        auto buffer = upload_buffer(context, part.data, part.bytes, usage,
-                                    (std::string("ADF ") + part.what + " buffer").c_str());
+        const std::string what = std::string("ADF ") + part.what;
+        auto buffer = upload_buffer(context, part.data, part.bytes, usage, what.c_str());
         if (!buffer) {
             destroy_gpu_adf(context, gpu);
             return buffer.error();
         }
         gpu.*part.buffer = *buffer;
+        if (Status viewed = create_texel_view(context, gpu.*part.buffer, part.format, what.c_str()); !viewed) {
+            destroy_gpu_adf(context, gpu);
+            return Error{"cannot upload the ADF: " + viewed.message()};
+        }
     }
     return gpu;
 }
