@@ -187,14 +187,18 @@ VKADF_CONST BINDING_PROBE_CELLS = 5u;    // probe: storage buffer uvec4 (leaf le
 
 // Specialization constants of every pipeline: the reconstruction mode (MODE_*), the gradient
 // format (GRADIENTS_*) and, for the tracer, whether the shading effects (soft shadows, ambient
-// occlusion) are compiled in. Pipeline i of a shader has mode i % MODE_COUNT, gradient format
-// (i / MODE_COUNT) % 2 and effects i / (2 MODE_COUNT). The effects are a variant of their own
-// because lavapipe pays for code that is compiled in even where it never runs (7 ms of a 512²
-// frame for these two).
+// occlusion) are compiled in and whether it traces at all (misses only: the tiles no ray of
+// which can reach the ADF's box). Pipeline i of a shader has mode i % MODE_COUNT, gradient
+// format (i / MODE_COUNT) % 2, effects (i / (2 MODE_COUNT)) % 2 and misses-only
+// i / (4 MODE_COUNT). Both are variants of their own because lavapipe runs every instruction
+// that is compiled in, under a mask, even where no lane needs it: an if skips nothing, and a
+// loop runs its body at least once (7 ms of a 512² frame for the effects; a tile of misses
+// costs the tracer's whole code once).
 VKADF_CONST SPEC_MODE = 0u;
 VKADF_CONST SPEC_GRADIENTS = 1u;
 VKADF_CONST SPEC_EFFECTS = 2u;
-VKADF_CONST PIPELINE_VARIANTS = 4u * MODE_COUNT;
+VKADF_CONST SPEC_MISSES_ONLY = 3u;
+VKADF_CONST PIPELINE_VARIANTS = 8u * MODE_COUNT;
 
 // ---- Tracer ---------------------------------------------------------------------------------
 VKADF_CONST VIEW_SHADED = 0u;
@@ -224,7 +228,8 @@ struct TraceParams {
     vec4 eye;       // xyz: ray origin (root units); w: hit epsilon (root units)
     vec4 forward;   // xyz: direction through the image centre (not normalized); w: step scale
     vec4 right;     // xyz: d direction / d x; w: world units per root unit along the ray
-    vec4 up;        // xyz: d direction / d y; w: 0
+    vec4 up;        // xyz: d direction / d y; w: the dispatch's first tile, as uint bits:
+                    // x | y << 16 (tiles of TRACE_WORKGROUP_X x TRACE_WORKGROUP_Y pixels)
     vec4 depth_z;   // clip z of a hit point p (root units) = dot(depth_z, vec4(p, 1))
     vec4 depth_w;   // clip w likewise: hardware depth = clip z / clip w (OUTPUT_HW_DEPTH)
     vec4 rotation;  // unit quaternion (x, y, z, w): ADF space -> world, for normals

@@ -8,6 +8,10 @@
 #include "reconstruct.glsl"
 #include "shading.glsl"
 
+layout(push_constant) uniform Push { TraceParams params; };
+layout(constant_id = 2) const bool EFFECTS = false;       // SPEC_EFFECTS
+layout(constant_id = 3) const bool MISSES_ONLY = false;   // SPEC_MISSES_ONLY: no tracing at all
+
 // One workgroup per 8x8 tile, as 64 invocations in Morton order: lavapipe's SIMD groups are 8
 // consecutive invocations, which then cover a compact 4x2 block of pixels (rays that walk
 // the same cells) instead of a thin 8x1 row.
@@ -17,11 +21,10 @@ uvec2 tile_pixel() {
     uint i = gl_LocalInvocationIndex;
     uvec2 inside = uvec2((i & 1u) | ((i >> 1u) & 2u) | ((i >> 2u) & 4u),
                          ((i >> 1u) & 1u) | ((i >> 2u) & 2u) | ((i >> 3u) & 4u));
-    return gl_WorkGroupID.xy * uvec2(TRACE_WORKGROUP_X, TRACE_WORKGROUP_Y) + inside;
+    uint first = floatBitsToUint(params.up.w);
+    uvec2 tile = gl_WorkGroupID.xy + uvec2(first & 0xFFFFu, first >> 16u);
+    return tile * uvec2(TRACE_WORKGROUP_X, TRACE_WORKGROUP_Y) + inside;
 }
-
-layout(push_constant) uniform Push { TraceParams params; };
-layout(constant_id = 2) const bool EFFECTS = false;  // SPEC_EFFECTS
 
 layout(set = 0, binding = BINDING_COLOUR, rgba8) uniform writeonly image2D colour_image;
 layout(set = 0, binding = BINDING_DEPTH, r32f) uniform writeonly image2D depth_image;
@@ -50,7 +53,7 @@ float cell_exit(Leaf leaf, vec3 o, vec3 inv) {
     return min(min(cf.x, cf.y), cf.z);
 }
 
-Hit trace(vec3 o, vec3 d) {
+Hit miss() {
     Hit h;
     h.hit = false;
     h.t = 0.0;
@@ -58,6 +61,11 @@ Hit trace(vec3 o, vec3 d) {
     h.level = 0u;
     h.steps = 0u;
     h.cells = 0u;
+    return h;
+}
+
+Hit trace(vec3 o, vec3 d) {
+    Hit h = miss();
 
     // The root cube is [0,1]^3 in root units. 1/d may be infinite: the slab test copes.
     vec3 inv = 1.0 / d;
@@ -199,7 +207,9 @@ void main() {
     vec3 dir = normalize(params.forward.xyz + x * params.right.xyz + y * params.up.xyz);
     vec3 origin = params.eye.xyz;
 
-    Hit h = trace(origin, dir);
+    // The misses-only variant writes the tiles the host found no ray of can reach the ADF's
+    // box: the same outputs as a ray that misses, without the tracer's code.
+    Hit h = MISSES_ONLY ? miss() : trace(origin, dir);
 
     ivec2 p = ivec2(pixel);
     uint view = params.size.z >> 16;

@@ -1,6 +1,7 @@
 // The embedding side of the tracer: cameras given as the host's matrices, model transforms,
 // the hardware-depth output, optional targets.
 #include <cmath>
+#include <cstring>
 
 #include <glm/gtc/matrix_transform.hpp>
 #include <gtest/gtest.h>
@@ -227,5 +228,60 @@ TEST(TraceApi, ANewUploadIsNeverTracedThroughAStaleBinding) {
         auto frame = scene->renderer->render(scene->gpu, camera, TraceOptions{});
         ASSERT_TRUE(frame.ok()) << to_string(mode) << ": " << frame.message();
     }
+    test::expect_validation_clean(*scene->context);
+}
+
+// Tile culling traces only the tiles whose rays can reach the ADF's box and writes misses
+// elsewhere: every output must be the image of tracing every tile, bit for bit, whatever the
+// camera: in the middle, in a corner, cut by the image edge, from inside the box, looking away.
+TEST(TraceApi, TileCullingChangesNoPixel) {
+    auto scene = make_scene();
+    ASSERT_TRUE(scene);
+    const Camera centred = orbit(scene->adf);
+    const glm::vec3 centre = 0.5f * (scene->adf.bbox_min + scene->adf.bbox_max);
+    const float diagonal = glm::length(scene->adf.bbox_max - scene->adf.bbox_min);
+    std::vector<Camera> cameras = {centred};
+    Camera corner = centred;  // the model in the lower right of the image
+    corner.target = centre + glm::normalize(glm::cross(centred.eye - centre, centred.up)) * 0.45f * diagonal +
+                    centred.up * 0.3f * diagonal;
+    cameras.push_back(corner);
+    Camera edge = centred;  // half the model outside the image
+    edge.target = centre + glm::normalize(glm::cross(centred.up, centred.eye - centre)) * 0.6f * diagonal;
+    cameras.push_back(edge);
+    Camera inside = centred;  // the eye inside the box: every tile is traced
+    inside.eye = centre + glm::vec3(0.0f, 0.0f, 0.05f * diagonal);
+    cameras.push_back(inside);
+    Camera away = centred;  // the model behind the eye: no tile is traced
+    away.target = 2.0f * centred.eye - centre;
+    cameras.push_back(away);
+    Camera far = centred;  // a few pixels
+    far.eye = centre + 30.0f * (centred.eye - centre);
+    cameras.push_back(far);
+
+    TraceOptions culled;
+    culled.stats = true;
+    TraceOptions everything = culled;
+    everything.cull_tiles = false;
+    std::size_t hits_seen = 0, work_saved = 0;
+    for (std::size_t c = 0; c < cameras.size(); ++c) {
+        auto a = scene->renderer->render(scene->gpu, cameras[c], culled);
+        auto b = scene->renderer->render(scene->gpu, cameras[c], everything);
+        ASSERT_TRUE(a.ok() && b.ok()) << a.message() << b.message();
+        EXPECT_EQ(a->colour, b->colour) << "camera " << c;
+        std::size_t depth_differs = 0, normal_differs = 0;
+        for (std::size_t p = 0; p < a->depth.size(); ++p) {
+            depth_differs += std::memcmp(&a->depth[p], &b->depth[p], sizeof(float)) != 0;
+            normal_differs += a->normal[p] != b->normal[p];
+            hits_seen += std::isfinite(a->depth[p]);
+            // A culled pixel does no work at all; a traced one at least as much as before.
+            EXPECT_LE(a->stats[p], b->stats[p]);
+            work_saved += a->stats[p] < b->stats[p];
+        }
+        EXPECT_EQ(depth_differs, 0u) << "camera " << c;
+        EXPECT_EQ(normal_differs, 0u) << "camera " << c;
+    }
+    EXPECT_GT(hits_seen, std::size_t(kSize * kSize / 5));
+    EXPECT_GT(work_saved, 0u);  // some culled rays did walk cells before (most miss the root cube anyway)
+    std::printf("tile culling: %zu hit pixels compared, %zu rays spared\n", hits_seen, work_saved);
     test::expect_validation_clean(*scene->context);
 }

@@ -26,7 +26,7 @@ int cmd_bench(int argc, char** argv) {
     OptionSpec spec;
     spec.with_value = {"--size", "--frames", "--warmup", "--modes", "--camera", "--orbit-sweep", "--json", "--fov",
                        "--max-steps", "--hit-epsilon"};
-    spec.flags = {"--validation", "--effects"};
+    spec.flags = {"--validation", "--effects", "--no-cull"};
     add_build_options(spec);
     spec.with_value.erase("--mode");
     auto parsed = parse_args(argc, argv, 2, spec, "bench");
@@ -49,6 +49,8 @@ int cmd_bench(int argc, char** argv) {
                     "  --max-steps N       sphere-tracing steps per ray (default 256)\n"
                     "  --hit-epsilon E     surface threshold, relative to the root side (default 2e-5)\n"
                     "  --effects           also time each input with soft shadows and ambient occlusion\n"
+                    "  --no-cull           also time each input with every tile traced (tile culling off:\n"
+                    "                      the same image, the cost of rays that cannot reach the model)\n"
                     "  --json OUT.json     also write the results as JSON\n"
                     "build options, when IN is a mesh (--mode is replaced by --modes):\n%s",
                     kBuildOptionsHelp);
@@ -93,6 +95,7 @@ int cmd_bench(int argc, char** argv) {
         std::string label;
         LoadedAdf loaded;
         bool effects = false;
+        bool cull = true;
     };
     std::vector<Input> inputs;
     for (const std::string& path : args.positional) {
@@ -121,6 +124,11 @@ int cmd_bench(int argc, char** argv) {
         const std::size_t plain = inputs.size();
         for (std::size_t i = 0; i < plain; ++i)
             inputs.push_back({inputs[i].label + "+shadows+ao", inputs[i].loaded, true});
+    }
+    if (args.has("--no-cull")) {
+        const std::size_t culled = inputs.size();
+        for (std::size_t i = 0; i < culled; ++i)
+            inputs.push_back({inputs[i].label + " no-cull", inputs[i].loaded, inputs[i].effects, false});
     }
 
     auto context = make_context(args);
@@ -157,6 +165,7 @@ int cmd_bench(int argc, char** argv) {
             options.hit_epsilon = float(hit_epsilon.value());
             options.soft_shadows = input.effects;
             options.ambient_occlusion = input.effects;
+            options.cull_tiles = input.cull;
             // Statistics from one read-back frame; timings from frames that only render.
             auto frame = renderer.value()->render(gpu_adf, camera, options, nullptr, true);
             if (!frame) {
@@ -195,6 +204,7 @@ int cmd_bench(int argc, char** argv) {
         if (first_median == 0.0) first_median = median;
         Json j = adf_json(adf);
         j["mode"] = label;
+        j["tile_culling"] = input.cull;
         j["width"] = size.x;
         j["height"] = size.y;
         j["frames"] = gpu_ms.size();

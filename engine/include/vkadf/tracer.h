@@ -5,9 +5,12 @@
 //  - before: every target image is in VK_IMAGE_LAYOUT_GENERAL and earlier accesses to it have
 //    been made available to VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT / VK_ACCESS_SHADER_WRITE_BIT
 //    by the host's own barrier; the GpuAdf is as upload_adf() left it.
-//  - during: one vkCmdDispatch writes the targets (storage-image writes only), reads the ADF.
+//  - during: up to five vkCmdDispatch write the targets (storage-image writes only) and read
+//    the ADF: one traces the tiles whose rays can reach the ADF's box, the others write misses
+//    around them. Between them record() inserts COMPUTE_SHADER / SHADER_WRITE memory barriers,
+//    and no others; it changes no layout.
 //  - after: the host inserts a barrier from COMPUTE_SHADER / SHADER_WRITE to whatever reads
-//    the images next. record() itself inserts no barrier and changes no layout.
+//    the images next.
 #pragma once
 
 #include <cstdint>
@@ -37,6 +40,9 @@ struct TraceOptions {
     // view only): soft shadows of the key light, and ambient occlusion.
     bool soft_shadows = false;
     bool ambient_occlusion = false;
+    // Trace only the 8x8 tiles whose rays can reach the ADF's bounding box; the others are
+    // written as misses at a fraction of the cost. Off: every tile is traced (same image).
+    bool cull_tiles = true;
 };
 Status validate(const TraceOptions& options);
 

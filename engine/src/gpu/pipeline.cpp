@@ -55,12 +55,13 @@ Status ensure_variant(Context& context, ComputePipeline& p, std::uint32_t varian
     if (variant >= layout::PIPELINE_VARIANTS) return Error{"unknown pipeline variant"};
     if (p.pipelines[variant]) return success();
     // A bool specialization constant is a 32-bit VkBool32.
-    const std::uint32_t constants[3] = {variant % layout::MODE_COUNT, (variant / layout::MODE_COUNT) % 2,
-                                        variant / (2 * layout::MODE_COUNT)};
-    const VkSpecializationMapEntry entries[3] = {{layout::SPEC_MODE, 0, sizeof(std::uint32_t)},
+    const std::uint32_t constants[4] = {variant % layout::MODE_COUNT, (variant / layout::MODE_COUNT) % 2,
+                                        (variant / (2 * layout::MODE_COUNT)) % 2, variant / (4 * layout::MODE_COUNT)};
+    const VkSpecializationMapEntry entries[4] = {{layout::SPEC_MODE, 0, sizeof(std::uint32_t)},
                                                  {layout::SPEC_GRADIENTS, 4, sizeof(std::uint32_t)},
-                                                 {layout::SPEC_EFFECTS, 8, sizeof(std::uint32_t)}};
-    VkSpecializationInfo spec{3, entries, sizeof(constants), constants};
+                                                 {layout::SPEC_EFFECTS, 8, sizeof(std::uint32_t)},
+                                                 {layout::SPEC_MISSES_ONLY, 12, sizeof(std::uint32_t)}};
+    VkSpecializationInfo spec{4, entries, sizeof(constants), constants};
     VkComputePipelineCreateInfo info{};
     info.sType = VK_STRUCTURE_TYPE_COMPUTE_PIPELINE_CREATE_INFO;
     info.stage.sType = VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO;

@@ -1,5 +1,6 @@
 // Compute pipelines from the SPIR-V compiled at build time, specialised by reconstruction mode
-// and gradient format (layout.h: SPEC_MODE, SPEC_GRADIENTS).
+// gradient format and tracer pass (layout.h: SPEC_MODE, SPEC_GRADIENTS, SPEC_EFFECTS,
+// SPEC_MISSES_ONLY).
 #pragma once
 
 #include <cstddef>
@@ -20,9 +21,11 @@ struct ComputePipeline {
     VkPipeline pipelines[layout::PIPELINE_VARIANTS] = {};  // pipeline_variant(); made on demand
 };
 
-// The pipeline an uploaded ADF is traced or probed with; effects: shadows or occlusion on.
-inline std::uint32_t pipeline_variant(const GpuAdf& adf, bool effects = false) {
-    return std::uint32_t(adf.mode) + layout::MODE_COUNT * (std::uint32_t(adf.gradients) + 2u * (effects ? 1u : 0u));
+// The pipeline an uploaded ADF is traced or probed with; effects: shadows or occlusion on;
+// misses_only: the tracer's variant that writes misses without tracing (layout.h).
+inline std::uint32_t pipeline_variant(const GpuAdf& adf, bool effects = false, bool misses_only = false) {
+    return std::uint32_t(adf.mode) +
+           layout::MODE_COUNT * (std::uint32_t(adf.gradients) + 2u * (effects ? 1u : 0u) + 4u * (misses_only ? 1u : 0u));
 }
 
 // The layouts and shader module of one shader; its pipelines are made by ensure_variant, the

@@ -1,5 +1,6 @@
 #include "vkadf/tracer.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 
@@ -34,6 +35,63 @@ struct Tracer::Impl {
 // Bindings ahead of any images: how many sets one tracer can hold at once (one per frame
 // in flight and per ADF is typical).
 constexpr std::uint32_t kMaxBindings = 64;
+
+// Tiles [x0, x1) x [y0, y1) of the image, in TRACE_WORKGROUP_X x TRACE_WORKGROUP_Y pixels.
+struct TileRect {
+    std::uint32_t x0 = 0, y0 = 0, x1 = 0, y1 = 0;
+    bool empty() const { return x0 >= x1 || y0 >= y1; }
+};
+
+TileRect all_tiles(std::uint32_t width, std::uint32_t height) {
+    return TileRect{0, 0, (width + L::TRACE_WORKGROUP_X - 1) / L::TRACE_WORKGROUP_X,
+                    (height + L::TRACE_WORKGROUP_Y - 1) / L::TRACE_WORKGROUP_Y};
+}
+
+// The tiles whose rays can reach the box [lo, hi] (root units), for the rays of TraceParams:
+// the box's corners projected through the pinhole, a pixel of margin, rounded out to whole
+// tiles. All tiles when a corner is not in front of the eye (the projection of the box is then
+// not the hull of its corners' projections).
+TileRect tiles_reaching(const L::TraceParams& p, const glm::dvec3& lo, const glm::dvec3& hi) {
+    const std::uint32_t width = p.size.x, height = p.size.y;
+    const TileRect all = all_tiles(width, height);
+    // A point eye + s (forward + x right + y up) has (s, s x, s y) = M^-1 (point - eye).
+    const glm::dmat3 m{glm::dvec3(p.forward), glm::dvec3(p.right), glm::dvec3(p.up)};
+    const double det = glm::determinant(m);
+    if (!std::isfinite(det) || std::fabs(det) < 1e-12) return all;
+    const glm::dmat3 inverse = glm::inverse(m);
+    double x_min = HUGE_VAL, x_max = -HUGE_VAL, y_min = HUGE_VAL, y_max = -HUGE_VAL;
+    for (int c = 0; c < 8; ++c) {
+        const glm::dvec3 corner{c & 1 ? hi.x : lo.x, c & 2 ? hi.y : lo.y, c & 4 ? hi.z : lo.z};
+        const glm::dvec3 v = inverse * (corner - glm::dvec3(p.eye));
+        if (!(v.x > 1e-9)) return all;
+        x_min = std::min(x_min, v.y / v.x), x_max = std::max(x_max, v.y / v.x);
+        y_min = std::min(y_min, v.z / v.x), y_max = std::max(y_max, v.z / v.x);
+    }
+    // Pixel i has x = 2 (i + 0.5) / W - 1, pixel j has y = 1 - 2 (j + 0.5) / H.
+    const double i0 = (x_min + 1.0) * 0.5 * width - 1.5, i1 = (x_max + 1.0) * 0.5 * width + 0.5;
+    const double j0 = (1.0 - y_max) * 0.5 * height - 1.5, j1 = (1.0 - y_min) * 0.5 * height + 0.5;
+    if (!(i1 >= 0.0 && j1 >= 0.0 && i0 <= double(width) && j0 <= double(height))) return TileRect{};
+    auto tile = [](double pixel, std::uint32_t side, std::uint32_t tiles, bool end) {
+        const double t = std::clamp(std::floor(std::max(pixel, 0.0) / side), 0.0, double(tiles - 1));
+        return std::uint32_t(t) + (end ? 1u : 0u);
+    };
+    return TileRect{tile(i0, L::TRACE_WORKGROUP_X, all.x1, false), tile(j0, L::TRACE_WORKGROUP_Y, all.y1, false),
+                    tile(i1, L::TRACE_WORKGROUP_X, all.x1, true), tile(j1, L::TRACE_WORKGROUP_Y, all.y1, true)};
+}
+
+// The ADF's box in root units: the mesh's bounding box with a margin that covers any
+// reconstruction error (two cells of the deepest level, at least 1% of the root), within the
+// root cube; the root cube itself if the box is not finite.
+void adf_box(const GpuAdf& adf, glm::dvec3& lo, glm::dvec3& hi) {
+    lo = (glm::dvec3(adf.bbox_min) - adf.root_min) / adf.root_size;
+    hi = (glm::dvec3(adf.bbox_max) - adf.root_min) / adf.root_size;
+    const double margin = std::max(2.0 / double(1u << std::min(adf.max_level, 12u)), 0.01);
+    for (int a = 0; a < 3; ++a) {
+        if (!std::isfinite(lo[a]) || !std::isfinite(hi[a]) || lo[a] > hi[a]) lo[a] = 0.0, hi[a] = 1.0;
+        lo[a] = std::max(lo[a] - margin, 0.0);
+        hi[a] = std::min(hi[a] + margin, 1.0);
+    }
+}
 
 Status validate(const TraceOptions& options) {
     if (options.max_steps < 1 || options.max_steps > 0xFFFF)
@@ -260,20 +318,56 @@ Status Tracer::record(VkCommandBuffer cmd, const TraceBinding& binding, const Gp
     params.size = glm::uvec4(binding.width, binding.height, options.max_steps | (std::uint32_t(options.view) << 16),
                              outputs | (adf.max_level << 8));
 
-    // bind() made the plain variant; the one with shadows and occlusion compiled in is made
-    // the first time a frame asks for them.
+    // Which tiles are traced: with culling, those whose rays can reach the ADF's box; the
+    // others get misses from the variant without the tracer's code (see layout.h on why a tile
+    // of misses costs the whole tracer otherwise).
+    const TileRect all = all_tiles(binding.width, binding.height);
+    TileRect traced = all;
+    if (options.cull_tiles) {
+        glm::dvec3 lo, hi;
+        adf_box(adf, lo, hi);
+        traced = tiles_reaching(params, lo, hi);
+    }
+    TileRect passes[5] = {traced};  // traced first, then the bands around it
+    bool misses[5] = {false, true, true, true, true};
+    int pass_count = 1;
+    if (traced.empty()) {
+        passes[0] = all, misses[0] = true;
+    } else {
+        const TileRect bands[4] = {{0, 0, all.x1, traced.y0},
+                                   {0, traced.y1, all.x1, all.y1},
+                                   {0, traced.y0, traced.x0, traced.y1},
+                                   {traced.x1, traced.y0, all.x1, traced.y1}};
+        for (const TileRect& band : bands)
+            if (!band.empty()) passes[pass_count++] = band;
+    }
+
+    // bind() made the plain variant; the others are made the first time a frame needs them.
     const bool effects = options.soft_shadows || options.ambient_occlusion;
     if (!impl_->pipeline.pipelines[pipeline_variant(adf)])
         return Error{"the trace binding was made by another tracer (bind the ADF with this one)"};
-    if (Status s = ensure_variant(*impl_->context, impl_->pipeline, pipeline_variant(adf, effects)); !s)
-        return Error{"cannot create the tracer pipeline with shadows and occlusion: " + s.message()};
-    VkPipeline pipeline = impl_->pipeline.pipelines[pipeline_variant(adf, effects)];
-    vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, pipeline);
+    for (int i = 0; i < pass_count; ++i)
+        if (Status s = ensure_variant(*impl_->context, impl_->pipeline, pipeline_variant(adf, effects && !misses[i], misses[i]));
+            !s)
+            return Error{"cannot create the tracer pipeline: " + s.message()};
     vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, impl_->pipeline.layout, 0, 1, &binding.set, 0,
                             nullptr);
-    vkCmdPushConstants(cmd, impl_->pipeline.layout, VK_SHADER_STAGE_COMPUTE_BIT, 0, sizeof(params), &params);
-    vkCmdDispatch(cmd, (binding.width + L::TRACE_WORKGROUP_X - 1) / L::TRACE_WORKGROUP_X,
-                  (binding.height + L::TRACE_WORKGROUP_Y - 1) / L::TRACE_WORKGROUP_Y, 1);
+    for (int i = 0; i < pass_count; ++i) {
+        if (i > 0) {
+            // The passes write disjoint pixels of the same images; the barrier keeps that
+            // well-defined for the synchronisation rules, which see whole images.
+            VkMemoryBarrier barrier{VK_STRUCTURE_TYPE_MEMORY_BARRIER, nullptr, VK_ACCESS_SHADER_WRITE_BIT,
+                                    VK_ACCESS_SHADER_WRITE_BIT};
+            vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, 0, 1,
+                                 &barrier, 0, nullptr, 0, nullptr);
+        }
+        const std::uint32_t first_tile = passes[i].x0 | (passes[i].y0 << 16);
+        std::memcpy(&params.up.w, &first_tile, sizeof(first_tile));
+        vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE,
+                          impl_->pipeline.pipelines[pipeline_variant(adf, effects && !misses[i], misses[i])]);
+        vkCmdPushConstants(cmd, impl_->pipeline.layout, VK_SHADER_STAGE_COMPUTE_BIT, 0, sizeof(params), &params);
+        vkCmdDispatch(cmd, passes[i].x1 - passes[i].x0, passes[i].y1 - passes[i].y0, 1);
+    }
     return success();
 }
 
