@@ -74,6 +74,12 @@ Hit trace(vec3 o, vec3 d) {
     float t = max(max(tn.x, tn.y), max(tn.z, 0.0));
     float t_leave = min(min(tf.x, tf.y), tf.z);
     if (t >= t_leave) return h;
+    // From here on t counts from where the ray enters the root cube, so that it stays below
+    // sqrt(3) whatever the eye's distance: the nudge past a cell face must not round away.
+    const float t_enter = t;
+    o += t_enter * d;
+    t_leave -= t_enter;
+    t = 0.0;
 
     const float eps = params.eye.w;
     const float step_scale = params.forward.w;
@@ -127,7 +133,7 @@ Hit trace(vec3 o, vec3 d) {
     if (abs(denominator) >= 1e-12)
         t = clamp(t - f_hit * (t - t_prev) / denominator, t_prev, t + 4.0 * eps);
     vec4 f = reconstruct(cell, cell_uvw(leaf, o + t * d), leaf.size);
-    h.t = t;
+    h.t = t_enter + t;
     h.normal = normalize(f.yzw);
     h.level = leaf.level;
     return h;

@@ -8,6 +8,7 @@
 
 #include "support.h"
 #include "vkadf/adf.h"
+#include "vkadf/exact_render.h"
 #include "vkadf/tracer.h"
 
 using namespace vkadf;
@@ -283,5 +284,32 @@ TEST(TraceApi, TileCullingChangesNoPixel) {
     EXPECT_GT(hits_seen, std::size_t(kSize * kSize / 5));
     EXPECT_GT(work_saved, 0u);  // some culled rays did walk cells before (most miss the root cube anyway)
     std::printf("tile culling: %zu hit pixels compared, %zu rays spared\n", hits_seen, work_saved);
+    test::expect_validation_clean(*scene->context);
+}
+
+// A telephoto view from far away: the eye 40 diagonals out, a 1-degree field of view. Ray
+// parameters then reach ~60 root sides, where a float step of 1e-6 past a cell face rounds
+// away and rays used to stall at the first face they met (and miss). The tracer counts t from
+// where the ray enters the root cube; the picture must match exact ray casting as a near one does.
+TEST(TraceApi, FarEyeWithNarrowFieldOfViewMatchesExactRayCasting) {
+    auto scene = make_scene();
+    ASSERT_TRUE(scene);
+    Orbit far = *parse_orbit("orbit:30,20,40");
+    const Camera camera = orbit_camera(far, scene->adf.bbox_min, scene->adf.bbox_max, 1.0f);
+    auto frame = scene->renderer->render(scene->gpu, camera, TraceOptions{});
+    ASSERT_TRUE(frame.ok()) << frame.message();
+    auto mesh = load_gltf(test::sample_mesh());
+    ASSERT_TRUE(mesh.ok());
+    auto caster = ExactRayCaster::create(mesh.value());
+    ASSERT_TRUE(caster.ok()) << caster.message();
+    auto exact = render_exact(*caster.value(), camera, kSize, kSize);
+    ASSERT_TRUE(exact.ok()) << exact.message();
+    auto c = compare_frames(frame.value(), exact.value(), glm::length(scene->adf.bbox_max - scene->adf.bbox_min));
+    ASSERT_TRUE(c.ok()) << c.message();
+    std::printf("far eye: %zu pixels hit in both, hit/miss disagreement %.3g, depth p99 %.3g\n", c->both_hit,
+                c->hit_miss_disagreement, c->depth_error_p99);
+    EXPECT_GT(c->both_hit, std::size_t(kSize * kSize / 10));
+    EXPECT_LT(c->hit_miss_disagreement, 0.01);  // level 6: a coarse ADF, as in the other tests
+    EXPECT_LT(c->depth_error_p99, 0.01);
     test::expect_validation_clean(*scene->context);
 }
