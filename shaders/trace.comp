@@ -88,35 +88,36 @@ Hit trace(vec3 o, vec3 d) {
     float t_prev = t, f_prev = 1.0, f_hit = 0.0;
     Cell cell;
 
-    // Phase 1: cross the empty leaves in front of the surface with descents alone; a lane
-    // waiting here costs no cell loads or reconstructions.
-    Leaf leaf = find_leaf(o + t * d);
+    // The walk: cross empty leaves with descents alone, then sphere-trace one surface leaf
+    // with its corners loaded once; again, until a hit or the ray leaves the root cube. The
+    // crossing is a loop of its own because lavapipe runs a loop's body for all 8 lanes of a
+    // SIMD group while any lane needs it: a lane in empty space must not make the group load
+    // corners for each leaf it crosses. Both loops are bounded whatever the data.
+    Leaf leaf = find_leaf(o);
     h.cells++;
-    for (uint iteration = 0u; iteration < 4u * max_steps && leaf.type != KIND_SURFACE; ++iteration) {
-        t = cell_exit(leaf, o, inv) + nudge;
-        if (t > t_leave) return h;
-        leaf = find_leaf(o + t * d);
-        h.cells++;
-    }
-
-    // Phase 2: sphere-trace surface leaves with their corners loaded once; cross the rest.
+    uint crossed = 0u;
     for (uint iteration = 0u; iteration < 4u * max_steps && h.steps < max_steps; ++iteration) {
+        for (; crossed < 4u * max_steps && leaf.type != KIND_SURFACE; ++crossed) {
+            t = cell_exit(leaf, o, inv) + nudge;
+            if (t > t_leave) return h;
+            leaf = find_leaf(o + t * d);
+            h.cells++;
+        }
+        if (leaf.type != KIND_SURFACE) return h;
         float t_exit = cell_exit(leaf, o, inv);
-        if (leaf.type == KIND_SURFACE) {
-            cell = load_cell(leaf);
-            while (h.steps < max_steps) {
-                float f = reconstruct_value(cell, cell_uvw(leaf, o + t * d), leaf.size);
-                h.steps++;
-                if (f < eps) {
-                    h.hit = true;
-                    f_hit = f;
-                    break;
-                }
-                t_prev = t;
-                f_prev = f;
-                t += f * step_scale;
-                if (t >= t_exit) break;
+        cell = load_cell(leaf);
+        while (h.steps < max_steps) {
+            float f = reconstruct_value(cell, cell_uvw(leaf, o + t * d), leaf.size);
+            h.steps++;
+            if (f < eps) {
+                h.hit = true;
+                f_hit = f;
+                break;
             }
+            t_prev = t;
+            f_prev = f;
+            t += f * step_scale;
+            if (t >= t_exit) break;
         }
         if (h.hit) break;
         t = max(t, t_exit) + nudge;
