@@ -36,6 +36,9 @@ target_link_libraries(vkadf
   PUBLIC Vulkan::Vulkan glm::glm
   PRIVATE vkadf_shader_headers TinyGLTF::TinyGLTF embree PkgConfig::OIIO ZLIB::ZLIB Threads::Threads)
 target_compile_options(vkadf PRIVATE -Wall -Wextra)
+# Lets the compiler vectorize sqrt in the winding number's leaf sum (errno is never read; the
+# results are the same IEEE operations).
+set_source_files_properties(src/distance/winding_number.cpp PROPERTIES COMPILE_OPTIONS -fno-math-errno)
 target_compile_definitions(vkadf PUBLIC VKADF_VERSION="${PROJECT_VERSION}")
 
 # ---- Install and CMake package (owner: packaging; see cmake/vkadfConfig.cmake.in) --------

@@ -244,6 +244,43 @@ TEST(Distance, WindingNumberFastMatchesExact) {
     }
 }
 
+TEST(Distance, WindingNumberLeafProductMatchesPerTriangleSum) {
+    // With beta so large that no cluster is accepted, the hierarchical value is the sum of the
+    // leaves, each of one atan2 of a product of complex numbers, with the wraps of its argument
+    // counted (leaf_sum); it must equal the per-triangle atan2 sum (exact()) to rounding, near
+    // the surface (where single terms approach +-1/2 and products wrap) and away from it, and
+    // in any units (the products are scaled by a power of two of the mesh's size).
+    if (!test::has_shared()) GTEST_SKIP() << "no shared data";
+    for (const char* name : {"bunny", "2CylinderEngine"}) {
+        for (double units : {1.0, 1e-6, 1e6}) {
+            SCOPED_TRACE(std::string(name) + " x " + std::to_string(units));
+            auto mesh = load_gltf(test::shared_mesh(name));
+            ASSERT_TRUE(mesh) << mesh.message();
+            for (glm::vec3& p : mesh->positions) p *= float(units);
+            mesh->bbox_min *= float(units);
+            mesh->bbox_max *= float(units);
+            const WindingNumber all_exact(*mesh, 1e30);
+            std::mt19937 rng(3);
+            std::uniform_real_distribution<double> u(0.0, 1.0);
+            std::uniform_int_distribution<std::size_t> pick(0, mesh->triangles.size() - 1);
+            const glm::dvec3 lo(mesh->bbox_min), extent = glm::dvec3(mesh->bbox_max) - lo;
+            const double size = glm::length(extent);
+            double worst = 0.0;
+            for (int i = 0; i < 60; ++i) {
+                glm::dvec3 p = lo + glm::dvec3(u(rng), u(rng), u(rng)) * extent;
+                if (i % 2) {  // on a triangle's centroid, pushed off by 1e-6 .. 1e-2 of the size
+                    const glm::uvec3 t = mesh->triangles[pick(rng)];
+                    p = (glm::dvec3(mesh->positions[t.x]) + glm::dvec3(mesh->positions[t.y]) +
+                         glm::dvec3(mesh->positions[t.z])) / 3.0 +
+                        glm::dvec3(u(rng) - 0.5, u(rng) - 0.5, u(rng) - 0.5) * size * std::pow(10.0, -2.0 - 4.0 * u(rng));
+                }
+                worst = std::max(worst, std::abs(all_exact(p) - all_exact.exact(p)));
+            }
+            EXPECT_LT(worst, 1e-9);
+        }
+    }
+}
+
 TEST(Distance, CoarseWindingNumberStaysWithinTheSignMargin) {
     // WindingNumber::inside() trusts a coarse pass (clusters accepted at 1 radius, not 2) where
     // it lies more than 0.25 from 1/2. Its error against the exact sum, measured here on open,

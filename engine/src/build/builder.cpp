@@ -43,6 +43,39 @@ Key make_key(const glm::ivec3& p) {
     return Key(p.x) | (Key(p.y) << kKeyBits) | (Key(p.z) << (2 * kKeyBits));
 }
 
+// The bits of x spread to every third position (x < 2^21).
+std::uint64_t spread_bits(std::uint64_t x) {
+    x &= 0x1fffff;
+    x = (x | x << 32) & 0x1f00000000ffffull;
+    x = (x | x << 16) & 0x1f0000ff0000ffull;
+    x = (x | x << 8) & 0x100f00f00f00f00full;
+    x = (x | x << 4) & 0x10c30c30c30c30c3ull;
+    x = (x | x << 2) & 0x1249249249249249ull;
+    return x;
+}
+
+// The inverse of spread_bits.
+std::uint64_t compact_bits(std::uint64_t x) {
+    x &= 0x1249249249249249ull;
+    x = (x | x >> 2) & 0x10c30c30c30c30c3ull;
+    x = (x | x >> 4) & 0x100f00f00f00f00full;
+    x = (x | x >> 8) & 0x1f0000ff0000ffull;
+    x = (x | x >> 16) & 0x1f00000000ffffull;
+    x = (x | x >> 32) & 0x1fffff;
+    return x;
+}
+
+// A key's position along the Morton curve (x, y, z interleaved bit by bit), and back.
+std::uint64_t to_morton(Key key) {
+    const Key mask = (Key(1) << kKeyBits) - 1;
+    return spread_bits(key & mask) | spread_bits((key >> kKeyBits) & mask) << 1 |
+           spread_bits(key >> (2 * kKeyBits)) << 2;
+}
+Key from_morton(std::uint64_t code) {
+    return Key(compact_bits(code)) | Key(compact_bits(code >> 1)) << kKeyBits |
+           Key(compact_bits(code >> 2)) << (2 * kKeyBits);
+}
+
 struct Exact {
     float distance;     // root units
     glm::vec3 gradient;
@@ -117,7 +150,7 @@ public:
             evaluate(keys);
             std::vector<std::uint32_t> corners(cells.size() * 8);
             for (std::size_t i = 0; i < cells.size(); ++i)
-                for (int c = 0; c < 8; ++c) corners[8 * i + c] = corner_index(keys[9 * i + c], level);
+                for (int c = 0; c < 8; ++c) corners[8 * i + c] = corner_index(keys[9 * i + c]);
             fill_mixed_partials(level);
 
             // 2. Which cells may hold the surface, and which need their error tested.
@@ -215,8 +248,14 @@ private:
         missing.reserve(keys.size());
         for (Key k : keys)
             if (!cache_.count(k)) missing.push_back(k);
+        // In Morton (Z) order: the parallel loop hands out runs of consecutive points, and a
+        // run that is a compact 3D block, not a stretch of a z slice, walks the same parts of
+        // the winding-number tree and of Embree's BVH point after point, so they stay in cache.
+        // Each query depends on its point alone, so the order changes no result.
+        for (Key& k : missing) k = to_morton(k);
         std::sort(missing.begin(), missing.end());
         missing.erase(std::unique(missing.begin(), missing.end()), missing.end());
+        for (Key& k : missing) k = from_morton(k);
         if (missing.empty()) return;
         std::vector<glm::dvec3> points(missing.size());
         for (std::size_t i = 0; i < missing.size(); ++i) points[i] = world(missing[i]);
@@ -230,7 +269,7 @@ private:
     }
 
     // The corner sample at `key`, created on first use from the exact values.
-    std::uint32_t corner_index(Key key, int level) {
+    std::uint32_t corner_index(Key key) {
         auto [it, inserted] = corners_.try_emplace(key, std::uint32_t(adf_.corner_count()));
         if (!inserted) return it->second;
         const Exact& e = cache_.at(key);

@@ -7,7 +7,6 @@
 namespace vkadf {
 namespace {
 
-constexpr std::uint32_t leaf_size = 8;
 constexpr double inv_4pi = 1.0 / (4.0 * std::numbers::pi);
 
 double longest_edge(const glm::dvec3& a, const glm::dvec3& b, const glm::dvec3& c) {
@@ -85,17 +84,30 @@ WindingNumber::WindingNumber(const Mesh& mesh, double beta) : beta2_(beta * beta
         centroids[t] = (split[t].a + split[t].b + split[t].c) / 3.0;
         order[t] = static_cast<std::uint32_t>(t);
     }
-    nodes_.reserve(2 * n / leaf_size + 2);
+    glm::dvec3 lo(INFINITY), hi(-INFINITY);
+    for (const Triangle& t : split) {
+        lo = glm::min(lo, glm::min(t.a, glm::min(t.b, t.c)));
+        hi = glm::max(hi, glm::max(t.a, glm::max(t.b, t.c)));
+    }
+    // leaf_sum() multiplies up to leaf_size numbers of the order of length^3 (length: at most
+    // about the mesh's size where leaves are summed exactly); scaling each by 1 / size^3,
+    // rounded to a power of two so that no bit changes, keeps their product far from overflow
+    // and underflow whatever the mesh's units.
+    scale_ = std::ldexp(1.0, -3 * std::ilogb(std::max(glm::length(hi - lo), 1e-300)));
+    nodes_.reserve(2 * n / kLeafSize + 2);
+    expansions_.reserve(2 * n / kLeafSize + 2);
+    leaves_.reserve(2 * n / kLeafSize + 2);
     build(order, 0, static_cast<std::uint32_t>(n), split, centroids);
-    triangles_.resize(n);
-    for (std::size_t k = 0; k < n; ++k) triangles_[k] = split[order[k]];
+    triangle_count_ = n;
 }
 
 std::uint32_t WindingNumber::build(std::vector<std::uint32_t>& order, std::uint32_t first, std::uint32_t count,
                                    const std::vector<Triangle>& triangles, const std::vector<glm::dvec3>& centroids) {
     const std::uint32_t index = static_cast<std::uint32_t>(nodes_.size());
     nodes_.emplace_back();
+    expansions_.emplace_back();
     Node node;
+    Expansion e;
     node.first = first;
     node.count = count;
 
@@ -108,13 +120,14 @@ std::uint32_t WindingNumber::build(std::vector<std::uint32_t>& order, std::uint3
         const double a = glm::length(an);
         area += a;
         weighted += a * centroids[order[k]];
-        node.normal += an;
+        e.normal += an;
         lo = glm::min(lo, centroids[order[k]]);
         hi = glm::max(hi, centroids[order[k]]);
     }
     node.center = area > 0.0 ? weighted / area : 0.5 * (lo + hi);
     // Moments, exact for a triangle (x linear over it): integral of d = A * (centroid - center),
     // integral of d d^T = A/12 * (sum_v d_v d_v^T + s s^T) with d_v = v - center, s = sum_v d_v.
+    double m[3][3] = {}, c[3][3][3] = {}, radius = 0.0;
     for (std::uint32_t k = first; k < first + count; ++k) {
         const Triangle& t = triangles[order[k]];
         const glm::dvec3 an = 0.5 * glm::cross(t.b - t.a, t.c - t.a);
@@ -123,16 +136,25 @@ std::uint32_t WindingNumber::build(std::vector<std::uint32_t>& order, std::uint3
         const glm::dvec3 s = dv[0] + dv[1] + dv[2];
         for (int i = 0; i < 3; ++i)
             for (int j = 0; j < 3; ++j) {
-                node.m[i][j] += d[i] * an[j];
+                m[i][j] += d[i] * an[j];
                 const double second = (dv[0][i] * dv[0][j] + dv[1][i] * dv[1][j] + dv[2][i] * dv[2][j] + s[i] * s[j]) / 12.0;
-                for (int l = 0; l < 3; ++l) node.c[l][i][j] += an[l] * second;
+                for (int l = 0; l < 3; ++l) c[l][i][j] += an[l] * second;
             }
-        for (const glm::dvec3& v : dv) node.radius = std::max(node.radius, glm::length(v));
+        for (const glm::dvec3& v : dv) radius = std::max(radius, glm::length(v));
+    }
+    node.radius2 = radius * radius;
+    // Quadratic forms r.M.r and c_l:rr on the monomials xx, yy, zz, xy, xz, yz.
+    e.trace = m[0][0] + m[1][1] + m[2][2];
+    e.m[0] = m[0][0], e.m[1] = m[1][1], e.m[2] = m[2][2];
+    e.m[3] = m[0][1] + m[1][0], e.m[4] = m[0][2] + m[2][0], e.m[5] = m[1][2] + m[2][1];
+    for (int l = 0; l < 3; ++l) {
+        e.c[l][0] = c[l][0][0], e.c[l][1] = c[l][1][1], e.c[l][2] = c[l][2][2];
+        e.c[l][3] = 2.0 * c[l][0][1], e.c[l][4] = 2.0 * c[l][0][2], e.c[l][5] = 2.0 * c[l][1][2];
     }
     for (int k = 0; k < 3; ++k)
-        for (int i = 0; i < 3; ++i) node.u[k] += 2.0 * node.c[i][i][k] + node.c[k][i][i];
+        for (int i = 0; i < 3; ++i) e.u[k] += 2.0 * c[i][i][k] + c[k][i][i];
 
-    if (count > leaf_size) {
+    if (count > kLeafSize) {
         // Median split along the longest axis of the centroids' box.
         const glm::dvec3 extent = hi - lo;
         const int axis = extent.x >= extent.y && extent.x >= extent.z ? 0 : (extent.y >= extent.z ? 1 : 2);
@@ -142,8 +164,22 @@ std::uint32_t WindingNumber::build(std::vector<std::uint32_t>& order, std::uint3
         node.count = 0;
         node.left = build(order, first, half, triangles, centroids);
         node.right = build(order, first + half, count - half, triangles, centroids);
+    } else {
+        // Children are only made below, so order[first, first + count) is final here.
+        LeafBlock leaf;
+        for (std::uint32_t k = 0; k < count; ++k) {
+            const Triangle& t = triangles[order[first + k]];
+            for (int axis = 0; axis < 3; ++axis) {
+                leaf.v[0][axis][k] = t.a[axis];
+                leaf.v[1][axis][k] = t.b[axis];
+                leaf.v[2][axis][k] = t.c[axis];
+            }
+        }
+        node.first = static_cast<std::uint32_t>(leaves_.size());
+        leaves_.push_back(leaf);
     }
     nodes_[index] = node;
+    expansions_[index] = e;
     return index;
 }
 
@@ -168,32 +204,32 @@ double WindingNumber::evaluate(const glm::dvec3& q, double beta2) const {
     int top = 0;
     stack[top++] = 0;
     while (top > 0) {
-        const Node& node = nodes_[stack[--top]];
+        const std::uint32_t index = stack[--top];
+        const Node& node = nodes_[index];
         const glm::dvec3 r = node.center - q;
         const double r2 = glm::dot(r, r);
-        if (r2 > beta2 * node.radius * node.radius) {
+        if (r2 > beta2 * node.radius2) {
             // Far field: Taylor expansion of (x - q)/|x - q|^3 about the centre, r = centre - q,
             // integrated against the normals (Barill et al. 2018, eq. 18, to their order 2):
             //   r.N/|r|^3 + (tr M - 3 r.M.r/|r|^2)/|r|^3 + (15 c:rrr/|r|^4 - 3 u.r/|r|^2)/(2|r|^3).
+            const Expansion& e = expansions_[index];
             const double inv_r2 = 1.0 / r2;
             const double inv_r3 = inv_r2 / std::sqrt(r2);
-            double rmr = 0.0, crrr = 0.0;
-            for (int i = 0; i < 3; ++i)
-                for (int j = 0; j < 3; ++j) {
-                    rmr += r[i] * node.m[i][j] * r[j];
-                    const double rr = r[i] * r[j];
-                    crrr += rr * (node.c[0][i][j] * r[0] + node.c[1][i][j] * r[1] + node.c[2][i][j] * r[2]);
-                }
-            const double trace = node.m[0][0] + node.m[1][1] + node.m[2][2];
-            const double order1 = glm::dot(r, node.normal);
-            const double order2 = trace - 3.0 * rmr * inv_r2;
-            const double order3 = 0.5 * (15.0 * crrr * inv_r2 - 3.0 * glm::dot(node.u, r)) * inv_r2;
+            const double rr[6] = {r.x * r.x, r.y * r.y, r.z * r.z, r.x * r.y, r.x * r.z, r.y * r.z};
+            double rmr = 0.0, c0 = 0.0, c1 = 0.0, c2 = 0.0;
+            for (int k = 0; k < 6; ++k) {
+                rmr += e.m[k] * rr[k];
+                c0 += e.c[0][k] * rr[k];
+                c1 += e.c[1][k] * rr[k];
+                c2 += e.c[2][k] * rr[k];
+            }
+            const double crrr = c0 * r.x + c1 * r.y + c2 * r.z;
+            const double order1 = glm::dot(r, e.normal);
+            const double order2 = e.trace - 3.0 * rmr * inv_r2;
+            const double order3 = 0.5 * (15.0 * crrr * inv_r2 - 3.0 * glm::dot(e.u, r)) * inv_r2;
             w += (order1 + order2 + order3) * inv_r3 * inv_4pi;
         } else if (node.count > 0) {
-            for (std::uint32_t k = node.first; k < node.first + node.count; ++k) {
-                const Triangle& t = triangles_[k];
-                w += triangle_winding_number(q, t.a, t.b, t.c);
-            }
+            w += leaf_sum(q, leaves_[node.first], node.count);
         } else {
             stack[top++] = node.left;
             stack[top++] = node.right;
@@ -202,9 +238,57 @@ double WindingNumber::evaluate(const glm::dvec3& q, double beta2) const {
     return w;
 }
 
+double WindingNumber::leaf_sum(const glm::dvec3& q, const LeafBlock& leaf, std::uint32_t count) const {
+    // The leaf's triangles summed exactly with one atan2 instead of one each (atan2 was a third
+    // of the winding number's time): triangle t's solid angle is 2 arg(z_t), z_t = denominator
+    // + i det (van Oosterom & Strackee, as in triangle_winding_number), so the sum of the
+    // angles is 2 arg(prod z_t), plus 2 pi for each time the principal argument wrapped past
+    // pi while multiplying.
+    // First the z_t of all lanes, independent of each other (the compiler vectorizes this
+    // loop: sqrt needs -fno-math-errno, set for this file, and the body no branch), with the
+    // same operations in the same order as triangle_winding_number.
+    double zr[kLeafSize], zi[kLeafSize], dets[kLeafSize];
+    for (std::uint32_t k = 0; k < kLeafSize; ++k) {
+        const double x0 = leaf.v[0][0][k] - q.x, x1 = leaf.v[0][1][k] - q.y, x2 = leaf.v[0][2][k] - q.z;
+        const double y0 = leaf.v[1][0][k] - q.x, y1 = leaf.v[1][1][k] - q.y, y2 = leaf.v[1][2][k] - q.z;
+        const double z0 = leaf.v[2][0][k] - q.x, z1 = leaf.v[2][1][k] - q.y, z2 = leaf.v[2][2][k] - q.z;
+        const double det = x0 * (y1 * z2 - z1 * y2) + x1 * (y2 * z0 - z2 * y0) + x2 * (y0 * z1 - z0 * y1);
+        const double lx = std::sqrt(x0 * x0 + x1 * x1 + x2 * x2);
+        const double ly = std::sqrt(y0 * y0 + y1 * y1 + y2 * y2);
+        const double lz = std::sqrt(z0 * z0 + z1 * z1 + z2 * z2);
+        const double denominator = lx * ly * lz + (x0 * y0 + x1 * y1 + x2 * y2) * lz +
+                                   (y0 * z0 + y1 * z1 + y2 * z2) * lx + (z0 * x0 + z1 * x1 + z2 * x2) * ly;
+        zr[k] = denominator * scale_;
+        zi[k] = det * scale_;
+        dets[k] = det;
+    }
+    // Then the product. Arguments are taken in (-pi, pi] with -0 as +0 (atan2(im + 0.0)), so
+    // that "upper half" means im >= 0 in both the wrap count and the final atan2.
+    double re = 1.0, im = 0.0;
+    int turns = 0;
+    for (std::uint32_t k = 0; k < count; ++k) {
+        if (dets[k] == 0.0) continue;  // contributes 0, as in triangle_winding_number
+        const double pr = re * zr[k] - im * zi[k], pi = re * zi[k] + im * zr[k];
+        // Both factors in the upper half: their angles add to [0, 2 pi], wrapped iff the product
+        // is in the lower half; both in the lower half: to (-2 pi, 0), wrapped iff it is not.
+        if (im >= 0.0 && zi[k] >= 0.0 && pi < 0.0) ++turns;
+        else if (im < 0.0 && zi[k] < 0.0 && pi >= 0.0) --turns;
+        re = pr;
+        im = pi;
+    }
+    return std::atan2(im + 0.0, re) * (2.0 * inv_4pi) + turns;
+}
+
 double WindingNumber::exact(const glm::dvec3& q) const {
+    // Unused lanes are zero triangles, which add exactly 0.
     double w = 0.0;
-    for (const Triangle& t : triangles_) w += triangle_winding_number(q, t.a, t.b, t.c);
+    for (const LeafBlock& leaf : leaves_)
+        for (std::uint32_t k = 0; k < kLeafSize; ++k) {
+            const glm::dvec3 a(leaf.v[0][0][k], leaf.v[0][1][k], leaf.v[0][2][k]);
+            const glm::dvec3 b(leaf.v[1][0][k], leaf.v[1][1][k], leaf.v[1][2][k]);
+            const glm::dvec3 c(leaf.v[2][0][k], leaf.v[2][1][k], leaf.v[2][2][k]);
+            w += triangle_winding_number(q, a, b, c);
+        }
     return w;
 }
 

@@ -31,28 +31,45 @@ public:
     // decides where it lies clearly away from 1/2; the accurate one runs only near it.
     bool inside(const glm::dvec3& q) const;
     double exact(const glm::dvec3& q) const;        // brute-force sum, for tests
-    std::size_t triangle_count() const { return triangles_.size(); }  // after splitting
+    std::size_t triangle_count() const { return triangle_count_; }  // after splitting
 
 private:
     struct Triangle {
         glm::dvec3 a, b, c;
     };
+    // Traversal touches every visited node but expands only the accepted ones (on the engine
+    // at level 9: 122 nodes visited, 49 expanded per coarse pass), so the tree is two parallel
+    // arrays: 48-byte nodes, kept dense for the cache, and their 264-byte expansions.
     struct Node {
         glm::dvec3 center{0.0};  // area-weighted centroid: the expansion point
-        double radius = 0.0;     // of the ball around center holding the cluster
-        glm::dvec3 normal{0.0};  // order 1: sum of area * unit normal
-        double m[3][3] = {};     // order 2: sum of integral of (x - center)_i * normal_j
-        double c[3][3][3] = {};  // order 3: sum of integral of normal_i (x - center)_j (x - center)_k
-        glm::dvec3 u{0.0};       // contraction of c: 2 c_iik + c_kjj (per k)
-        std::uint32_t first = 0, count = 0;  // triangles of a leaf
+        double radius2 = 0.0;    // squared radius of the ball around center holding the cluster
+        std::uint32_t first = 0, count = 0;  // a leaf: its block in leaves_, its triangles
         std::uint32_t left = 0, right = 0;   // children of an inner node (count == 0)
     };
+    struct Expansion {
+        glm::dvec3 normal{0.0};  // order 1: sum of area * unit normal
+        double trace = 0.0;      // order 2: trace of M, M = sum of integral of (x - center) normal^T
+        double m[6] = {};        // r.M.r = sum m[k] * rr[k] over xx, yy, zz, xy, xz, yz
+        double c[3][6] = {};     // order 3: c_l:rr = sum c[l][k] * rr[k], c the integral of
+                                 // normal_l (x - center)(x - center)^T, symmetric in its last two
+        glm::dvec3 u{0.0};       // contraction of c: 2 c_iik + c_kjj (per k)
+    };
+    // A leaf's triangles, lane by lane (structure of arrays), so that leaf_sum's per-triangle
+    // arithmetic runs on vector registers; unused lanes hold a zero triangle (det 0: adds 0).
+    static constexpr std::uint32_t kLeafSize = 8;
+    struct LeafBlock {
+        double v[3][3][kLeafSize] = {};  // [vertex a, b, c][axis][triangle]
+    };
+    double leaf_sum(const glm::dvec3& q, const LeafBlock& leaf, std::uint32_t count) const;
     double evaluate(const glm::dvec3& q, double beta2) const;
     std::uint32_t build(std::vector<std::uint32_t>& order, std::uint32_t first, std::uint32_t count,
                         const std::vector<Triangle>& triangles, const std::vector<glm::dvec3>& centroids);
 
-    std::vector<Triangle> triangles_;  // after splitting, in BVH leaf order
+    std::vector<LeafBlock> leaves_;  // the triangles after splitting, in BVH leaf order
+    std::size_t triangle_count_ = 0;
     std::vector<Node> nodes_;
+    std::vector<Expansion> expansions_;  // of nodes_[i] at i
+    double scale_ = 1.0;  // power of two near 1 / size^3: keeps leaf_sum's products in range
     double beta2_;
 };
 
