@@ -134,6 +134,9 @@ struct GpuAdf {
     // Unique per upload on its context (Vulkan may hand out the same handle values again
     // after a destroy): what a TraceBinding is checked against.
     std::uint64_t upload_id = 0;
+    // The cells of level 5 (a 32^3 grid over the root cube) that can hold the surface, as
+    // x | y << 8 | z << 16: the tracer traces only the image tiles that can see one of them.
+    std::vector<std::uint32_t> occupied_cells;
     VkDeviceSize bytes() const { return nodes.size + buckets.size + corners.size; }
 };
 // Validates the ADF (validate(const Adf&)) first: nothing is created for an invalid one.

@@ -310,6 +310,27 @@ std::vector<std::uint8_t> GpuLayout::node_buffer() const {
     return bytes;
 }
 
+std::vector<std::uint32_t> occupied_cells(const GpuLayout& gpu) {
+    constexpr std::uint32_t side = 1u << OCCUPANCY_LEVEL;
+    std::vector<bool> occupied(side * side * side, false);
+    for (std::uint32_t e = 0; e < gpu.entries.size(); ++e) {
+        const std::uint32_t entry = gpu.entries[e], kind = entry & 3u;
+        if (kind == L::KIND_EMPTY) continue;
+        const glm::uvec3 cell{e % L::ENTRY_SIDE, (e / L::ENTRY_SIDE) % L::ENTRY_SIDE, e / (L::ENTRY_SIDE * L::ENTRY_SIDE)};
+        for (std::uint32_t c = 0; c < 8; ++c) {
+            // A surface leaf covers all 8 sub-cells; an internal node says which of its children can.
+            if (kind == L::KIND_INTERNAL && ((gpu.nodes[entry >> L::ENTRY_NODE_SHIFT].x >> (2 * c)) & 3u) == L::KIND_EMPTY)
+                continue;
+            const glm::uvec3 sub = 2u * cell + glm::uvec3(c & 1u, (c >> 1) & 1u, (c >> 2) & 1u);
+            occupied[sub.x + side * (sub.y + side * sub.z)] = true;
+        }
+    }
+    std::vector<std::uint32_t> cells;
+    for (std::uint32_t i = 0; i < occupied.size(); ++i)
+        if (occupied[i]) cells.push_back((i % side) | ((i / side) % side) << 8 | (i / (side * side)) << 16);
+    return cells;
+}
+
 Status validate(const GpuLayout& gpu) {
     auto fail = [](const std::string& what) { return Status(Error{"invalid GPU layout: " + what}); };
     const glm::uvec4 tree = gpu.header.tree, hash = gpu.header.hash;

@@ -34,6 +34,13 @@ struct GpuLayout {
 // builder output does, or if no perfect hash is found.
 Result<GpuLayout> encode_gpu_layout(const Adf& adf);
 
+// The cells of level OCCUPANCY_LEVEL that can hold the surface (covered by a surface leaf, or
+// holding one), as x | y << 8 | z << 16, in x-fastest order: what the tracer projects to find
+// the image tiles worth tracing (TraceOptions::cull_tiles). From the entry grid and the nodes
+// just below it; validate(gpu) first.
+inline constexpr std::uint32_t OCCUPANCY_LEVEL = layout::ENTRY_LEVEL + 1;
+std::vector<std::uint32_t> occupied_cells(const GpuLayout& gpu);
+
 // Checks every index the shaders follow: node children after their parent and in range,
 // kinds known, the hash sizes non-zero and the buffers as long as they say. upload_adf runs it.
 Status validate(const GpuLayout& gpu);

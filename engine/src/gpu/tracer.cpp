@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <vector>
 
 #include <glm/gtc/matrix_transform.hpp>
 #include <glm/gtc/quaternion.hpp>
@@ -49,8 +50,8 @@ TileRect all_tiles(std::uint32_t width, std::uint32_t height) {
 
 // The tiles whose rays can reach the box [lo, hi] (root units), for the rays of TraceParams:
 // the box's corners projected through the pinhole, a pixel of margin, rounded out to whole
-// tiles. All tiles when a corner is not in front of the eye (the projection of the box is then
-// not the hull of its corners' projections).
+// tiles. None when the whole box is behind the eye (rays only go forward); all when only part
+// of it is (the projection of the box is then not the hull of its corners' projections).
 TileRect tiles_reaching(const L::TraceParams& p, const glm::dvec3& lo, const glm::dvec3& hi) {
     const std::uint32_t width = p.size.x, height = p.size.y;
     const TileRect all = all_tiles(width, height);
@@ -60,13 +61,19 @@ TileRect tiles_reaching(const L::TraceParams& p, const glm::dvec3& lo, const glm
     if (!std::isfinite(det) || std::fabs(det) < 1e-12) return all;
     const glm::dmat3 inverse = glm::inverse(m);
     double x_min = HUGE_VAL, x_max = -HUGE_VAL, y_min = HUGE_VAL, y_max = -HUGE_VAL;
+    int behind = 0;
     for (int c = 0; c < 8; ++c) {
         const glm::dvec3 corner{c & 1 ? hi.x : lo.x, c & 2 ? hi.y : lo.y, c & 4 ? hi.z : lo.z};
         const glm::dvec3 v = inverse * (corner - glm::dvec3(p.eye));
-        if (!(v.x > 1e-9)) return all;
+        if (!(v.x > 1e-9)) {
+            ++behind;
+            continue;
+        }
         x_min = std::min(x_min, v.y / v.x), x_max = std::max(x_max, v.y / v.x);
         y_min = std::min(y_min, v.z / v.x), y_max = std::max(y_max, v.z / v.x);
     }
+    if (behind == 8) return TileRect{};
+    if (behind > 0) return all;
     // Pixel i has x = 2 (i + 0.5) / W - 1, pixel j has y = 1 - 2 (j + 0.5) / H.
     const double i0 = (x_min + 1.0) * 0.5 * width - 1.5, i1 = (x_max + 1.0) * 0.5 * width + 0.5;
     const double j0 = (1.0 - y_max) * 0.5 * height - 1.5, j1 = (1.0 - y_min) * 0.5 * height + 0.5;
@@ -79,18 +86,80 @@ TileRect tiles_reaching(const L::TraceParams& p, const glm::dvec3& lo, const glm
                     tile(i1, L::TRACE_WORKGROUP_X, all.x1, true), tile(j1, L::TRACE_WORKGROUP_Y, all.y1, true)};
 }
 
-// The ADF's box in root units: the mesh's bounding box with a margin that covers any
-// reconstruction error (two cells of the deepest level, at least 1% of the root), within the
-// root cube; the root cube itself if the box is not finite.
+// The margin around everything that can hold the surface, in root units: it covers any
+// reconstruction error (two cells of the deepest level, at least 1% of the root).
+double surface_margin(const GpuAdf& adf) { return std::max(2.0 / double(1u << std::min(adf.max_level, 12u)), 0.01); }
+
+// The ADF's box in root units: the mesh's bounding box with the margin, within the root cube;
+// the root cube itself if the box is not finite.
 void adf_box(const GpuAdf& adf, glm::dvec3& lo, glm::dvec3& hi) {
     lo = (glm::dvec3(adf.bbox_min) - adf.root_min) / adf.root_size;
     hi = (glm::dvec3(adf.bbox_max) - adf.root_min) / adf.root_size;
-    const double margin = std::max(2.0 / double(1u << std::min(adf.max_level, 12u)), 0.01);
+    const double margin = surface_margin(adf);
     for (int a = 0; a < 3; ++a) {
         if (!std::isfinite(lo[a]) || !std::isfinite(hi[a]) || lo[a] > hi[a]) lo[a] = 0.0, hi[a] = 1.0;
         lo[a] = std::max(lo[a] - margin, 0.0);
         hi[a] = std::min(hi[a] + margin, 1.0);
     }
+}
+
+// One dispatch of record(): a rectangle of tiles, traced or written as misses.
+struct Pass {
+    TileRect tiles;
+    bool misses = false;
+};
+
+// The dispatches that cover the image. Without culling, one that traces every tile. With it:
+// the occupied cells (GpuAdf::occupied_cells, with the margin, within the ADF's box) are
+// projected, and the image is cut into bands of tile rows; in each band the tiles between the
+// leftmost and rightmost that can see a cell are traced, the rest written as misses. About a
+// dozen bands: each costs up to three dispatches, and a band's traced span is the hull of its
+// rows', so more bands would trace fewer tiles for more dispatches.
+std::vector<Pass> plan_passes(const L::TraceParams& params, const GpuAdf& adf, bool cull) {
+    const TileRect all = all_tiles(params.size.x, params.size.y);
+    if (!cull) return {Pass{all, false}};
+    glm::dvec3 lo, hi;
+    adf_box(adf, lo, hi);
+    std::vector<std::uint32_t> row_min(all.y1, all.x1), row_max(all.y1, 0);  // traced: [min, max)
+    auto mark = [&](const TileRect& r) {
+        for (std::uint32_t y = r.y0; y < r.y1; ++y)
+            row_min[y] = std::min(row_min[y], r.x0), row_max[y] = std::max(row_max[y], r.x1);
+    };
+    if (adf.occupied_cells.empty()) {
+        mark(tiles_reaching(params, lo, hi));
+    } else {
+        const double side = 1.0 / double(1u << 5), margin = surface_margin(adf);
+        for (std::uint32_t code : adf.occupied_cells) {
+            const glm::dvec3 cell{double(code & 0xFFu), double((code >> 8) & 0xFFu), double(code >> 16)};
+            const glm::dvec3 a = glm::max(cell * side - margin, lo), b = glm::min((cell + 1.0) * side + margin, hi);
+            if (a.x > b.x || a.y > b.y || a.z > b.z) continue;
+            const TileRect r = tiles_reaching(params, a, b);
+            if (r.x0 == all.x0 && r.y0 == all.y0 && r.x1 == all.x1 && r.y1 == all.y1) return {Pass{all, false}};
+            if (!r.empty()) mark(r);
+        }
+    }
+    std::vector<Pass> passes;
+    const std::uint32_t band = std::max(1u, (all.y1 + 11) / 12);
+    for (std::uint32_t y0 = 0; y0 < all.y1; y0 += band) {
+        const std::uint32_t y1 = std::min(y0 + band, all.y1);
+        std::uint32_t x0 = all.x1, x1 = 0;
+        for (std::uint32_t y = y0; y < y1; ++y)
+            if (row_min[y] < row_max[y]) x0 = std::min(x0, row_min[y]), x1 = std::max(x1, row_max[y]);
+        if (x0 >= x1) {
+            // Nothing to trace in this band: one miss pass, joined to the band above if that
+            // was all misses too.
+            if (!passes.empty() && passes.back().misses && passes.back().tiles.x0 == 0 &&
+                passes.back().tiles.x1 == all.x1 && passes.back().tiles.y1 == y0)
+                passes.back().tiles.y1 = y1;
+            else
+                passes.push_back({{0, y0, all.x1, y1}, true});
+            continue;
+        }
+        passes.push_back({{x0, y0, x1, y1}, false});
+        if (x0 > 0) passes.push_back({{0, y0, x0, y1}, true});
+        if (x1 < all.x1) passes.push_back({{x1, y0, all.x1, y1}, true});
+    }
+    return passes;
 }
 
 Status validate(const TraceOptions& options) {
@@ -318,41 +387,22 @@ Status Tracer::record(VkCommandBuffer cmd, const TraceBinding& binding, const Gp
     params.size = glm::uvec4(binding.width, binding.height, options.max_steps | (std::uint32_t(options.view) << 16),
                              outputs | (adf.max_level << 8));
 
-    // Which tiles are traced: with culling, those whose rays can reach the ADF's box; the
-    // others get misses from the variant without the tracer's code (see layout.h on why a tile
-    // of misses costs the whole tracer otherwise).
-    const TileRect all = all_tiles(binding.width, binding.height);
-    TileRect traced = all;
-    if (options.cull_tiles) {
-        glm::dvec3 lo, hi;
-        adf_box(adf, lo, hi);
-        traced = tiles_reaching(params, lo, hi);
-    }
-    TileRect passes[5] = {traced};  // traced first, then the bands around it
-    bool misses[5] = {false, true, true, true, true};
-    int pass_count = 1;
-    if (traced.empty()) {
-        passes[0] = all, misses[0] = true;
-    } else {
-        const TileRect bands[4] = {{0, 0, all.x1, traced.y0},
-                                   {0, traced.y1, all.x1, all.y1},
-                                   {0, traced.y0, traced.x0, traced.y1},
-                                   {traced.x1, traced.y0, all.x1, traced.y1}};
-        for (const TileRect& band : bands)
-            if (!band.empty()) passes[pass_count++] = band;
-    }
+    // Which tiles are traced: with culling, those whose rays can reach a part of the ADF that
+    // can hold the surface; the others get misses from the variant without the tracer's code
+    // (see layout.h on why a tile of misses costs the whole tracer otherwise).
+    const std::vector<Pass> passes = plan_passes(params, adf, options.cull_tiles);
 
     // bind() made the plain variant; the others are made the first time a frame needs them.
     const bool effects = options.soft_shadows || options.ambient_occlusion;
+    auto variant = [&](const Pass& pass) { return pipeline_variant(adf, effects && !pass.misses, pass.misses); };
     if (!impl_->pipeline.pipelines[pipeline_variant(adf)])
         return Error{"the trace binding was made by another tracer (bind the ADF with this one)"};
-    for (int i = 0; i < pass_count; ++i)
-        if (Status s = ensure_variant(*impl_->context, impl_->pipeline, pipeline_variant(adf, effects && !misses[i], misses[i]));
-            !s)
+    for (const Pass& pass : passes)
+        if (Status s = ensure_variant(*impl_->context, impl_->pipeline, variant(pass)); !s)
             return Error{"cannot create the tracer pipeline: " + s.message()};
     vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, impl_->pipeline.layout, 0, 1, &binding.set, 0,
                             nullptr);
-    for (int i = 0; i < pass_count; ++i) {
+    for (std::size_t i = 0; i < passes.size(); ++i) {
         if (i > 0) {
             // The passes write disjoint pixels of the same images; the barrier keeps that
             // well-defined for the synchronisation rules, which see whole images.
@@ -361,12 +411,12 @@ Status Tracer::record(VkCommandBuffer cmd, const TraceBinding& binding, const Gp
             vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, 0, 1,
                                  &barrier, 0, nullptr, 0, nullptr);
         }
-        const std::uint32_t first_tile = passes[i].x0 | (passes[i].y0 << 16);
+        const TileRect& r = passes[i].tiles;
+        const std::uint32_t first_tile = r.x0 | (r.y0 << 16);
         std::memcpy(&params.up.w, &first_tile, sizeof(first_tile));
-        vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE,
-                          impl_->pipeline.pipelines[pipeline_variant(adf, effects && !misses[i], misses[i])]);
+        vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, impl_->pipeline.pipelines[variant(passes[i])]);
         vkCmdPushConstants(cmd, impl_->pipeline.layout, VK_SHADER_STAGE_COMPUTE_BIT, 0, sizeof(params), &params);
-        vkCmdDispatch(cmd, passes[i].x1 - passes[i].x0, passes[i].y1 - passes[i].y0, 1);
+        vkCmdDispatch(cmd, r.x1 - r.x0, r.y1 - r.y0, 1);
     }
     return success();
 }

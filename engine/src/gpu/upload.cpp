@@ -50,6 +50,7 @@ Result<GpuAdf> upload_adf(Context& context, const Adf& adf) {
     gpu.root_size = adf.root_size;
     gpu.bbox_min = adf.bbox_min;
     gpu.bbox_max = adf.bbox_max;
+    gpu.occupied_cells = occupied_cells(arrays);
 
     // TRANSFER_SRC on everything: tests and tools read the ADF back to check it.
     const VkBufferUsageFlags usage = VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_SRC_BIT;
