@@ -112,9 +112,10 @@ struct Pass {
 // The dispatches that cover the image. Without culling, one that traces every tile. With it:
 // the occupied cells (GpuAdf::occupied_cells, with the margin, within the ADF's box) are
 // projected, and the image is cut into bands of tile rows; in each band the tiles between the
-// leftmost and rightmost that can see a cell are traced, the rest written as misses. About a
-// dozen bands: each costs up to three dispatches, and a band's traced span is the hull of its
-// rows', so more bands would trace fewer tiles for more dispatches.
+// leftmost and rightmost that can see a cell are traced, the rest written as misses. A band
+// grows by a row while that makes it trace fewer than kBandSlack needless tiles: each band
+// costs up to three dispatches (on lavapipe ~18 us each, about as much as 6 tiles of rays that
+// miss), so one band per row costs more than it saves.
 std::vector<Pass> plan_passes(const L::TraceParams& params, const GpuAdf& adf, bool cull) {
     const TileRect all = all_tiles(params.size.x, params.size.y);
     if (!cull) return {Pass{all, false}};
@@ -138,13 +139,21 @@ std::vector<Pass> plan_passes(const L::TraceParams& params, const GpuAdf& adf, b
             if (!r.empty()) mark(r);
         }
     }
+    constexpr std::uint32_t kBandSlack = 18;
     std::vector<Pass> passes;
-    const std::uint32_t band = std::max(1u, (all.y1 + 11) / 12);
-    for (std::uint32_t y0 = 0; y0 < all.y1; y0 += band) {
-        const std::uint32_t y1 = std::min(y0 + band, all.y1);
-        std::uint32_t x0 = all.x1, x1 = 0;
-        for (std::uint32_t y = y0; y < y1; ++y)
-            if (row_min[y] < row_max[y]) x0 = std::min(x0, row_min[y]), x1 = std::max(x1, row_max[y]);
+    for (std::uint32_t y0 = 0, y1 = 0; y0 < all.y1; y0 = y1) {
+        // The band [y0, y1): rows with nothing to trace go together, and so do rows whose
+        // spans the band's hull covers without wasting more than kBandSlack tiles.
+        std::uint32_t x0 = row_min[y0], x1 = row_max[y0], wasted = 0, covered = x1 > x0 ? x1 - x0 : 0;
+        for (y1 = y0 + 1; y1 < all.y1; ++y1) {
+            const bool empty = row_min[y1] >= row_max[y1];
+            if (empty != (x0 >= x1)) break;
+            if (empty) continue;
+            const std::uint32_t a = std::min(x0, row_min[y1]), b = std::max(x1, row_max[y1]);
+            const std::uint32_t rows = y1 - y0 + 1, waste = (b - a) * rows - (covered + row_max[y1] - row_min[y1]);
+            if (waste > wasted + kBandSlack) break;
+            x0 = a, x1 = b, wasted = waste, covered += row_max[y1] - row_min[y1];
+        }
         if (x0 >= x1) {
             // Nothing to trace in this band: one miss pass, joined to the band above if that
             // was all misses too.
