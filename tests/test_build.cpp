@@ -1,6 +1,6 @@
 // Properties of the ADF builder: the error bound holds at the test points, corners are shared,
 // the octree is a valid tree, pseudo-tricubic needs far fewer cells than trilinear, parameters
-// and memory budgets are checked.
+// and memory budgets are checked, the build is the same on every run.
 #include <cmath>
 #include <random>
 
@@ -10,7 +10,10 @@
 #include "format/octree.h"
 #include "shaders/layout.h"
 #include "support.h"
+#include "util/key_table.h"
 #include "vkadf/adf.h"
+#include "vkadf/distance.h"
+#include "vkadf/mesh.h"
 #include "vkadf/reconstruct.h"
 
 using namespace vkadf;
@@ -188,3 +191,40 @@ TEST(Build, BunnyPseudoTricubicNeedsLessThanHalfTheCells) {
     EXPECT_NEAR(double(pseudo.nodes.size()), 34209.0, 0.01 * 34209.0);
 }
 
+
+TEST(Build, KeyTableFindsEveryKeyThroughParallelInsertsAndGrowth) {
+    // The builder's cache of evaluated points: batches inserted on all threads, each growing
+    // the table, must all be found with their values afterwards, and absent keys not.
+    KeyTable table;
+    std::vector<std::uint64_t> keys;
+    std::uint32_t next = 0;
+    for (std::size_t batch : {1u, 1000u, 5000u, 100000u}) {
+        keys.clear();
+        for (std::size_t i = 0; i < batch; ++i, ++next) keys.push_back(std::uint64_t(next) * 2654435761u + 7u);
+        table.insert_all(keys, next - std::uint32_t(batch));
+    }
+    ASSERT_EQ(table.size(), next);
+    for (std::uint32_t i = 0; i < next; ++i) ASSERT_EQ(table.find(std::uint64_t(i) * 2654435761u + 7u), i);
+    EXPECT_EQ(table.find(8u), KeyTable::kNone);
+    // One at a time (the GPU encoder): the first value stays.
+    KeyTable single;
+    for (std::uint32_t i = 0; i < 3000; ++i) EXPECT_TRUE(single.find_or_insert(i * 3u, i).second);
+    const auto [value, inserted] = single.find_or_insert(300u, 42u);
+    EXPECT_FALSE(inserted);
+    EXPECT_EQ(value, 100u);
+}
+
+TEST(Build, SameAdfOnEveryRun) {
+    // Queries, cache inserts and sorts run on all threads; the ADF must not depend on timing.
+    auto mesh = load_gltf(test::sample_mesh());
+    ASSERT_TRUE(mesh.ok()) << mesh.message();
+    auto oracle = DistanceOracle::create(*mesh, SignMethod::winding_number);
+    ASSERT_TRUE(oracle.ok()) << oracle.message();
+    const Adf first = build(**oracle, Mode::pseudo_tricubic, 6, 1e-3);
+    for (int run = 0; run < 2; ++run) {
+        const Adf again = build(**oracle, Mode::pseudo_tricubic, 6, 1e-3);
+        EXPECT_EQ(again.nodes, first.nodes);
+        EXPECT_EQ(again.leaf_corners, first.leaf_corners);
+        EXPECT_EQ(again.corner_values, first.corner_values);
+    }
+}

@@ -5,10 +5,11 @@
 //  - before: every target image is in VK_IMAGE_LAYOUT_GENERAL and earlier accesses to it have
 //    been made available to VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT / VK_ACCESS_SHADER_WRITE_BIT
 //    by the host's own barrier; the GpuAdf is as upload_adf() left it.
-//  - during: up to five vkCmdDispatch write the targets (storage-image writes only) and read
-//    the ADF: one traces the tiles whose rays can reach the ADF's box, the others write misses
-//    around them. Between them record() inserts COMPUTE_SHADER / SHADER_WRITE memory barriers,
-//    and no others; it changes no layout.
+//  - during: a few vkCmdDispatch (one per band of tile rows or fewer, up to three per band)
+//    write the targets (storage-image writes only) and read the ADF: they trace the tiles whose
+//    rays can reach a part of the ADF that can hold the surface and write misses around them.
+//    Between them record() inserts COMPUTE_SHADER / SHADER_WRITE memory barriers, and no
+//    others; it changes no layout.
 //  - after: the host inserts a barrier from COMPUTE_SHADER / SHADER_WRITE to whatever reads
 //    the images next.
 #pragma once
@@ -40,8 +41,9 @@ struct TraceOptions {
     // view only): soft shadows of the key light, and ambient occlusion.
     bool soft_shadows = false;
     bool ambient_occlusion = false;
-    // Trace only the 8x8 tiles whose rays can reach the ADF's bounding box; the others are
-    // written as misses at a fraction of the cost. Off: every tile is traced (same image).
+    // Trace only the 8x8 tiles whose rays can reach a part of the ADF that can hold the surface
+    // (its occupied level-5 cells, projected); the others are written as misses at a fraction
+    // of the cost. Off: one dispatch traces every tile (the same image, bit for bit).
     bool cull_tiles = true;
 };
 Status validate(const TraceOptions& options);

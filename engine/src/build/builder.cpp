@@ -17,13 +17,13 @@
 #include <chrono>
 #include <cmath>
 #include <string>
-#include <unordered_map>
 #include <vector>
 
 #include <glm/gtc/packing.hpp>
 
 #include "format/gpu_layout.h"
 #include "shaders/layout.h"
+#include "util/key_table.h"
 #include "util/parallel.h"
 #include "vkadf/adf.h"
 #include "vkadf/reconstruct.h"
@@ -106,6 +106,42 @@ std::vector<glm::ivec3> make_test_points(bool strict) {
     return points;
 }
 
+// The order in which the error test visits the points: farthest from the nearest corner first,
+// where the reconstruction strays most, so that a cell that must split (most cells near the
+// surface) fails after one or two points instead of many. The test stops at the first failure
+// and its answer, any point over the bound, does not depend on the order.
+void order_test_points(std::vector<glm::ivec3>& points) {
+    auto corner_distance2 = [](const glm::ivec3& t) {
+        const glm::ivec3 d = glm::min(t, 4 - t);
+        return d.x * d.x + d.y * d.y + d.z * d.z;
+    };
+    std::stable_sort(points.begin(), points.end(), [&](const glm::ivec3& a, const glm::ivec3& b) {
+        return corner_distance2(a) > corner_distance2(b);
+    });
+}
+
+// std::sort on all threads: the parts are sorted at once, then merged pairwise. Keys that compare
+// equal are equal, so the result is std::sort's.
+void parallel_sort(std::vector<std::uint64_t>& v) {
+    const std::size_t parts = std::min<std::size_t>(hardware_threads(), std::max<std::size_t>(1, v.size() >> 16));
+    std::vector<std::size_t> bound(parts + 1);
+    for (std::size_t p = 0; p <= parts; ++p) bound[p] = v.size() * p / parts;
+    parallel_for(parts, 1, [&](std::size_t begin, std::size_t end) {
+        for (std::size_t p = begin; p < end; ++p) std::sort(v.begin() + bound[p], v.begin() + bound[p + 1]);
+    });
+    for (std::size_t width = 1; width < parts; width *= 2) {
+        const std::size_t pairs = (parts + 2 * width - 1) / (2 * width);
+        parallel_for(pairs, 1, [&](std::size_t begin, std::size_t end) {
+            for (std::size_t k = begin; k < end; ++k) {
+                const std::size_t first = 2 * width * k, middle = std::min(first + width, parts),
+                                  last = std::min(first + 2 * width, parts);
+                if (middle < last)
+                    std::inplace_merge(v.begin() + bound[first], v.begin() + bound[middle], v.begin() + bound[last]);
+            }
+        });
+    }
+}
+
 std::size_t physical_memory() {
     const long pages = sysconf(_SC_PHYS_PAGES), page = sysconf(_SC_PAGE_SIZE);
     return pages > 0 && page > 0 ? std::size_t(pages) * std::size_t(page) : std::size_t(8) << 30;
@@ -115,6 +151,7 @@ class Builder {
 public:
     Builder(const DistanceOracle& oracle, const BuildParams& params)
         : oracle_(oracle), params_(params), test_points_(make_test_points(params.strict)) {
+        order_test_points(test_points_);
         const Mesh& mesh = oracle.mesh();
         adf_.mode = params.mode;
         adf_.gradients = params.gradients;
@@ -147,10 +184,11 @@ public:
                     keys.push_back(make_key(o + side * glm::ivec3(c & 1, (c >> 1) & 1, c >> 2)));
                 keys.push_back(make_key(o + glm::ivec3(side / 2)));
             }
-            evaluate(keys);
+            std::vector<std::uint32_t> exact = evaluate(keys);  // of keys[i] at i, in exact_
+            // In cell order, on one thread: corner numbers are given out in order of first use.
             std::vector<std::uint32_t> corners(cells.size() * 8);
             for (std::size_t i = 0; i < cells.size(); ++i)
-                for (int c = 0; c < 8; ++c) corners[8 * i + c] = corner_index(keys[9 * i + c]);
+                for (int c = 0; c < 8; ++c) corners[8 * i + c] = corner_index(exact[9 * i + c], keys[9 * i + c]);
             fill_mixed_partials(level);
 
             // 2. Which cells may hold the surface, and which need their error tested.
@@ -162,26 +200,30 @@ public:
             const float test_error = params_.strict ? float(params_.max_error * kStrictMargin) : max_error;
             std::vector<std::uint8_t> near_surface(cells.size()), test(cells.size());
             for (std::size_t i = 0; i < cells.size(); ++i) {
-                const float d = cache_.at(keys[9 * i + 8]).distance;
+                const float d = exact_[exact[9 * i + 8]].distance;
                 near_surface[i] = std::fabs(d) <= half_diagonal + max_error;
                 test[i] = level < params_.max_level && (near_surface[i] || !params_.surface);
             }
 
             // 3. Error test: exact distance at the test points against the reconstruction.
             keys.clear();
-            for (std::size_t i = 0; i < cells.size(); ++i)
+            std::vector<std::size_t> first_test(cells.size());  // cell i's test points: keys[first_test[i]...]
+            for (std::size_t i = 0; i < cells.size(); ++i) {
+                first_test[i] = keys.size();
                 if (test[i])
                     for (const glm::ivec3& t : test_points_) keys.push_back(make_key(cells[i] + t * (side / 4)));
-            evaluate(keys);
+            }
+            exact = evaluate(keys);
             std::vector<std::uint8_t> split(cells.size(), 0);
             parallel_for(cells.size(), 256, [&](std::size_t begin, std::size_t end) {
                 for (std::size_t i = begin; i < end; ++i) {
                     if (!test[i]) continue;
                     const CellSamples samples = gather(&corners[8 * i]);
-                    for (const glm::ivec3& t : test_points_) {
-                        const float exact = cache_.at(make_key(cells[i] + t * (side / 4))).distance;
+                    for (std::size_t j = 0; j < test_points_.size(); ++j) {
+                        const glm::ivec3& t = test_points_[j];
+                        const float distance = exact_[exact[first_test[i] + j]].distance;
                         const float value = reconstruct(adf_.mode, samples, glm::vec3(t) * 0.25f, h).value;
-                        if (!(std::fabs(value - exact) <= test_error)) {
+                        if (!(std::fabs(value - distance) <= test_error)) {
                             split[i] = 1;
                             break;
                         }
@@ -242,46 +284,67 @@ private:
         return adf_.root_min + grid * (grid_scale_ * adf_.root_size);
     }
 
-    // Exact distance at every key not yet known, on all threads.
-    void evaluate(std::vector<Key>& keys) {
+    // Exact distance at every key not yet known, on all threads; returns where each key's
+    // value is in exact_.
+    std::vector<std::uint32_t> evaluate(const std::vector<Key>& keys) {
+        std::vector<std::uint32_t> index(keys.size());
+        parallel_for(keys.size(), 4096, [&](std::size_t begin, std::size_t end) {
+            for (std::size_t i = begin; i < end; ++i) index[i] = known_.find(keys[i]);
+        });
         std::vector<Key> missing;
-        missing.reserve(keys.size());
-        for (Key k : keys)
-            if (!cache_.count(k)) missing.push_back(k);
+        for (std::size_t i = 0; i < keys.size(); ++i)
+            if (index[i] == KeyTable::kNone) missing.push_back(to_morton(keys[i]));
         // In Morton (Z) order: the parallel loop hands out runs of consecutive points, and a
         // run that is a compact 3D block, not a stretch of a z slice, walks the same parts of
         // the winding-number tree and of Embree's BVH point after point, so they stay in cache.
         // Each query depends on its point alone, so the order changes no result.
-        for (Key& k : missing) k = to_morton(k);
-        std::sort(missing.begin(), missing.end());
+        parallel_sort(missing);
         missing.erase(std::unique(missing.begin(), missing.end()), missing.end());
-        for (Key& k : missing) k = from_morton(k);
-        if (missing.empty()) return;
+        if (missing.empty()) return index;
+        // Grown now, while the query buffers below do not exist yet: the peak stays lower.
+        known_.reserve(known_.size() + missing.size());
+        const std::size_t base = exact_.size();
+        exact_.resize(base + missing.size());
+        corner_of_.resize(base + missing.size(), kNoCorner);
         std::vector<glm::dvec3> points(missing.size());
-        for (std::size_t i = 0; i < missing.size(); ++i) points[i] = world(missing[i]);
+        parallel_for(missing.size(), 4096, [&](std::size_t begin, std::size_t end) {
+            for (std::size_t i = begin; i < end; ++i) {
+                missing[i] = from_morton(missing[i]);
+                points[i] = world(missing[i]);
+            }
+        });
         std::vector<DistanceSample> samples(points.size());
         oracle_.query_many(points, samples);
         queries_ += points.size();
-        cache_.reserve(cache_.size() + missing.size());
+        points = {};
         const double inv_root = 1.0 / adf_.root_size;
-        for (std::size_t i = 0; i < missing.size(); ++i)
-            cache_.emplace(missing[i], Exact{float(samples[i].distance * inv_root), glm::vec3(samples[i].gradient)});
+        parallel_for(missing.size(), 4096, [&](std::size_t begin, std::size_t end) {
+            for (std::size_t i = begin; i < end; ++i)
+                exact_[base + i] = Exact{float(samples[i].distance * inv_root), glm::vec3(samples[i].gradient)};
+        });
+        samples = {};
+        known_.insert_all(missing, std::uint32_t(base));
+        parallel_for(keys.size(), 4096, [&](std::size_t begin, std::size_t end) {
+            for (std::size_t i = begin; i < end; ++i)
+                if (index[i] == KeyTable::kNone) index[i] = known_.find(keys[i]);
+        });
+        return index;
     }
 
-    // The corner sample at `key`, created on first use from the exact values.
-    std::uint32_t corner_index(Key key) {
-        auto [it, inserted] = corners_.try_emplace(key, std::uint32_t(adf_.corner_count()));
-        if (!inserted) return it->second;
-        const Exact& e = cache_.at(key);
+    // The corner sample of the point whose exact value is exact_[e], created on first use.
+    std::uint32_t corner_index(std::uint32_t e, Key key) {
+        if (corner_of_[e] != kNoCorner) return corner_of_[e];
+        const std::uint32_t corner = corner_of_[e] = std::uint32_t(adf_.corner_count());
+        const Exact& x = exact_[e];
         // Quantized as the GPU stores it (format/gpu_layout.h), so the error test sees what the
         // tracer will.
-        float v[8] = {e.distance, e.gradient.x, e.gradient.y, e.gradient.z, 0.0f, 0.0f, 0.0f, 0.0f};
+        float v[8] = {x.distance, x.gradient.x, x.gradient.y, x.gradient.z, 0.0f, 0.0f, 0.0f, 0.0f};
         quantize_corner(adf_.mode, adf_.gradients, v);
         adf_.corner_values.insert(adf_.corner_values.end(), v, v + values_per_corner(adf_.mode));
         // Tricubic: the mixed partials are filled in parallel for the whole level by
         // fill_mixed_partials().
-        if (adf_.mode == Mode::tricubic) pending_partials_.push_back({it->second, key});
-        return it->second;
+        if (adf_.mode == Mode::tricubic) pending_partials_.push_back({corner, key});
+        return corner;
     }
 
     // Tricubic: the mixed partials of the corners created at this level, on all threads.
@@ -351,7 +414,7 @@ private:
         // Per cell at most 8 corners and 27 test points enter the cache (about 64 bytes per
         // entry with the hash table), plus node, leaf and corner storage.
         const std::size_t per_cell = (test_points_.size() + 8) * 64 + 4 + 32 + 8 * values_per_corner(adf_.mode) * 4;
-        const std::size_t estimate = cache_.size() * 64 + corners_.size() * 48 +
+        const std::size_t estimate = known_.size() * 64 + adf_.corner_count() * 48 +
                                      adf_.corner_values.size() * 4 + adf_.leaf_corners.size() * 4 +
                                      cells * per_cell;
         if (estimate <= memory_budget_) return success();
@@ -369,8 +432,10 @@ private:
     double grid_scale_ = 1.0;
     std::size_t memory_budget_ = 0;
     std::size_t queries_ = 0;
-    std::unordered_map<Key, Exact> cache_;
-    std::unordered_map<Key, std::uint32_t> corners_;
+    KeyTable known_;                        // every evaluated key -> its index in exact_
+    std::vector<Exact> exact_;
+    static constexpr std::uint32_t kNoCorner = ~std::uint32_t(0);
+    std::vector<std::uint32_t> corner_of_;  // of exact_[i]: its corner sample, or kNoCorner
     struct PendingCorner {
         std::uint32_t corner;
         Key key;

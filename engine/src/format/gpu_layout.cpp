@@ -12,9 +12,10 @@
 #include <cstring>
 #include <numeric>
 #include <string>
-#include <unordered_map>
 
 #include <glm/gtc/packing.hpp>
+
+#include "util/key_table.h"
 
 namespace vkadf {
 
@@ -57,6 +58,10 @@ bool build_hash(const std::vector<Key>& keys, std::uint32_t bucket_count, std::u
     for (std::uint32_t b = 0; b < bucket_count; ++b) start[b + 1] = start[b] + bucket_size[b];
     std::vector<std::uint32_t> members(n), fill(start.begin(), start.end() - 1);
     for (std::size_t i = 0; i < n; ++i) members[fill[bucket_of[i]]++] = std::uint32_t(i);
+    // The keys themselves in that order too: the seed search below rereads a bucket's keys
+    // for every seed it tries, and read through `members` they were scattered over memory.
+    std::vector<Key> member_keys(n);
+    for (std::size_t m = 0; m < n; ++m) member_keys[m] = keys[members[m]];
     std::vector<std::uint32_t> order(bucket_count);
     std::iota(order.begin(), order.end(), 0u);
     // Ties by index, so the order (and with it the table) is the same on every run.
@@ -75,7 +80,7 @@ bool build_hash(const std::vector<Key>& keys, std::uint32_t bucket_count, std::u
             slots.clear();
             placed = true;
             for (std::uint32_t m = start[b]; m < start[b + 1]; ++m) {
-                const Key& k = keys[members[m]];
+                const Key& k = member_keys[m];
                 const std::uint32_t s = L::reduce_range(L::corner_hash(k.x, k.y, k.z, seed + 1u), slot_count);
                 if (taken[s] || std::find(slots.begin(), slots.end(), s) != slots.end()) {
                     placed = false;
@@ -223,7 +228,7 @@ Result<GpuLayout> encode_gpu_layout(const Adf& adf) {
     const std::uint32_t per_corner = values_per_corner(adf.mode);
     std::vector<Key> keys;
     std::vector<std::uint32_t> key_corner;  // corner index of each key
-    std::unordered_map<std::uint64_t, std::uint32_t> key_index;
+    KeyTable key_index;  // packed key -> its index in keys
     for (std::size_t i = 0; i < count; ++i) {
         const std::uint32_t word = adf.nodes[i];
         if (kind_of(word) != L::KIND_SURFACE) continue;
@@ -233,14 +238,14 @@ Result<GpuLayout> encode_gpu_layout(const Adf& adf) {
             const glm::uvec3 p = (cell[i] + glm::uvec3(c & 1u, (c >> 1) & 1u, (c >> 2) & 1u)) << shift;
             const Key key{p.x, p.y, p.z};
             const std::uint32_t corner = adf.leaf_corners[8 * std::size_t(leaf) + c];
-            auto [it, inserted] = key_index.try_emplace(key.packed(), std::uint32_t(keys.size()));
+            const auto [index, inserted] = key_index.find_or_insert(key.packed(), std::uint32_t(keys.size()));
             if (inserted) {
                 keys.push_back(key);
                 key_corner.push_back(corner);
-            } else if (key_corner[it->second] != corner &&
+            } else if (key_corner[index] != corner &&
                        !std::equal(&adf.corner_values[std::size_t(corner) * per_corner],
                                    &adf.corner_values[std::size_t(corner + 1) * per_corner],
-                                   &adf.corner_values[std::size_t(key_corner[it->second]) * per_corner])) {
+                                   &adf.corner_values[std::size_t(key_corner[index]) * per_corner])) {
                 return Error{"cannot put the ADF on the GPU: two leaves give different values to the corner at (" +
                              std::to_string(p.x) + ", " + std::to_string(p.y) + ", " + std::to_string(p.z) +
                              ") of the level-" + std::to_string(L::MAX_LEVEL) + " grid; corners must be shared"};
