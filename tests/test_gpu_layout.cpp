@@ -60,6 +60,39 @@ TEST(GpuLayout, TheLeaflessOctreeFindsTheSameLeafEverywhere) {
     }
 }
 
+// Tile culling traces only what can see an occupied level-5 cell, so every point of every
+// surface leaf must lie in one.
+TEST(GpuLayout, OccupiedCellsHoldEverySurfaceLeaf) {
+    for (bool surface : {true, false}) {
+        const Adf adf = build_sphere(Mode::pseudo_tricubic, 7, 1e-3, surface);
+        auto gpu = encode_gpu_layout(adf);
+        ASSERT_TRUE(gpu.ok()) << gpu.message();
+        const std::vector<std::uint32_t> cells = occupied_cells(*gpu);
+        const std::set<std::uint32_t> occupied(cells.begin(), cells.end());
+        EXPECT_EQ(occupied.size(), cells.size()) << "no cell twice";
+        const float side = float(1u << OCCUPANCY_LEVEL);
+        auto code = [&](glm::vec3 local) {
+            const glm::uvec3 c = glm::min(glm::uvec3(local * side), glm::uvec3(side - 1.0f));
+            return c.x | c.y << 8 | c.z << 16;
+        };
+        std::mt19937 rng(11);
+        std::uniform_real_distribution<float> u(0.0f, 1.0f);
+        std::size_t surface_points = 0;
+        for (int i = 0; i < 50000; ++i) {
+            const glm::vec3 local(u(rng), u(rng), u(rng));
+            if (gpu_find_leaf(*gpu, local).kind != layout::KIND_SURFACE) continue;
+            ++surface_points;
+            ASSERT_TRUE(occupied.count(code(local))) << "a surface leaf outside the occupied cells";
+        }
+        EXPECT_GT(surface_points, 1000u);
+        // A surface ADF leaves some cells out. Not many, for a sphere: its reconstruction is
+        // accurate in coarse leaves, and a surface leaf of level 2 or 3 covers 512 or 64 cells.
+        if (surface) EXPECT_LT(cells.size(), std::size_t(side * side * side));
+        std::printf("sphere, level 7, %s ADF: %zu of %d level-5 cells occupied\n", surface ? "surface" : "full",
+                    cells.size(), int(side * side * side));
+    }
+}
+
 TEST(GpuLayout, TheCornerHashIsPerfectAndGivesBackEveryCorner) {
     for (Gradients gradients : {Gradients::oct16, Gradients::fp16})
     for (Mode mode : {Mode::trilinear, Mode::pseudo_tricubic, Mode::tricubic, Mode::trilinear_normals}) {
