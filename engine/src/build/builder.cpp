@@ -17,6 +17,7 @@
 #include <chrono>
 #include <cmath>
 #include <string>
+#include <tuple>
 #include <vector>
 
 #include <glm/gtc/packing.hpp>
@@ -115,13 +116,19 @@ void order_test_points(std::vector<glm::ivec3>& points) {
         const glm::ivec3 d = glm::min(t, 4 - t);
         return d.x * d.x + d.y * d.y + d.z * d.z;
     };
-    std::stable_sort(points.begin(), points.end(), [&](const glm::ivec3& a, const glm::ivec3& b) {
-        return corner_distance2(a) > corner_distance2(b);
+    // std::sort with a full tie-break, not std::stable_sort: libstdc++ 12 frees stable_sort's
+    // temporary buffer with free() after operator new, which AddressSanitizer reports.
+    std::sort(points.begin(), points.end(), [&](const glm::ivec3& a, const glm::ivec3& b) {
+        const int da = corner_distance2(a), db = corner_distance2(b);
+        if (da != db) return da > db;
+        return std::tie(a.z, a.y, a.x) < std::tie(b.z, b.y, b.x);
     });
 }
 
 // std::sort on all threads: the parts are sorted at once, then merged pairwise. Keys that compare
-// equal are equal, so the result is std::sort's.
+// equal are equal, so the result is std::sort's. The merges go through a scratch copy, not
+// std::inplace_merge, whose temporary buffer trips AddressSanitizer with libstdc++ 12 (as
+// std::stable_sort's does).
 void parallel_sort(std::vector<std::uint64_t>& v) {
     const std::size_t parts = std::min<std::size_t>(hardware_threads(), std::max<std::size_t>(1, v.size() >> 16));
     std::vector<std::size_t> bound(parts + 1);
@@ -129,14 +136,17 @@ void parallel_sort(std::vector<std::uint64_t>& v) {
     parallel_for(parts, 1, [&](std::size_t begin, std::size_t end) {
         for (std::size_t p = begin; p < end; ++p) std::sort(v.begin() + bound[p], v.begin() + bound[p + 1]);
     });
+    std::vector<std::uint64_t> scratch(parts > 1 ? v.size() : 0);
     for (std::size_t width = 1; width < parts; width *= 2) {
         const std::size_t pairs = (parts + 2 * width - 1) / (2 * width);
         parallel_for(pairs, 1, [&](std::size_t begin, std::size_t end) {
             for (std::size_t k = begin; k < end; ++k) {
                 const std::size_t first = 2 * width * k, middle = std::min(first + width, parts),
                                   last = std::min(first + 2 * width, parts);
-                if (middle < last)
-                    std::inplace_merge(v.begin() + bound[first], v.begin() + bound[middle], v.begin() + bound[last]);
+                if (middle >= last) continue;
+                const auto a = v.begin() + bound[first], m = v.begin() + bound[middle], b = v.begin() + bound[last];
+                std::merge(a, m, m, b, scratch.begin() + bound[first]);
+                std::copy(scratch.begin() + bound[first], scratch.begin() + bound[last], a);
             }
         });
     }
