@@ -187,8 +187,8 @@ VKADF_CONST BINDING_PROBE_CELLS = 5u;    // probe: storage buffer uvec4 (leaf le
 
 // Specialization constants of every pipeline: the reconstruction mode (MODE_*), the gradient
 // format (GRADIENTS_*) and, for the tracer, whether the shading effects (soft shadows, ambient
-// occlusion) are compiled in and whether it traces at all (misses only: the tiles no ray of
-// which can reach the ADF's box). Pipeline i of a shader has mode i % MODE_COUNT, gradient
+// occlusion) are compiled in and whether it traces at all (misses only: the tiles whose rays
+// cannot reach a cell that can hold the surface). Pipeline i of a shader has mode i % MODE_COUNT, gradient
 // format (i / MODE_COUNT) % 2, effects (i / (2 MODE_COUNT)) % 2 and misses-only
 // i / (4 MODE_COUNT). Both are variants of their own because lavapipe runs every instruction
 // that is compiled in, under a mask, even where no lane needs it: an if skips nothing, and a

@@ -214,8 +214,8 @@ void main() {
     vec3 dir = normalize(params.forward.xyz + x * params.right.xyz + y * params.up.xyz);
     vec3 origin = params.eye.xyz;
 
-    // The misses-only variant writes the tiles the host found no ray of can reach the ADF's
-    // box: the same outputs as a ray that misses, without the tracer's code.
+    // The misses-only variant writes the tiles whose rays, the host found, cannot reach a cell
+    // that can hold the surface: the same outputs as a ray that misses, without the tracer's code.
     Hit h = MISSES_ONLY ? miss() : trace(origin, dir);
 
     ivec2 p = ivec2(pixel);

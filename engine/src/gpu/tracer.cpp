@@ -8,6 +8,7 @@
 #include <glm/gtc/matrix_transform.hpp>
 #include <glm/gtc/quaternion.hpp>
 
+#include "format/gpu_layout.h"
 #include "gpu/pipeline.h"
 #include "gpu/resources.h"
 #include "shaders/layout.h"
@@ -86,23 +87,6 @@ TileRect tiles_reaching(const L::TraceParams& p, const glm::dvec3& lo, const glm
                     tile(i1, L::TRACE_WORKGROUP_X, all.x1, true), tile(j1, L::TRACE_WORKGROUP_Y, all.y1, true)};
 }
 
-// The margin around everything that can hold the surface, in root units: it covers any
-// reconstruction error (two cells of the deepest level, at least 1% of the root).
-double surface_margin(const GpuAdf& adf) { return std::max(2.0 / double(1u << std::min(adf.max_level, 12u)), 0.01); }
-
-// The ADF's box in root units: the mesh's bounding box with the margin, within the root cube;
-// the root cube itself if the box is not finite.
-void adf_box(const GpuAdf& adf, glm::dvec3& lo, glm::dvec3& hi) {
-    lo = (glm::dvec3(adf.bbox_min) - adf.root_min) / adf.root_size;
-    hi = (glm::dvec3(adf.bbox_max) - adf.root_min) / adf.root_size;
-    const double margin = surface_margin(adf);
-    for (int a = 0; a < 3; ++a) {
-        if (!std::isfinite(lo[a]) || !std::isfinite(hi[a]) || lo[a] > hi[a]) lo[a] = 0.0, hi[a] = 1.0;
-        lo[a] = std::max(lo[a] - margin, 0.0);
-        hi[a] = std::min(hi[a] + margin, 1.0);
-    }
-}
-
 // One dispatch of record(): a rectangle of tiles, traced or written as misses.
 struct Pass {
     TileRect tiles;
@@ -110,34 +94,26 @@ struct Pass {
 };
 
 // The dispatches that cover the image. Without culling, one that traces every tile. With it:
-// the occupied cells (GpuAdf::occupied_cells, with the margin, within the ADF's box) are
-// projected, and the image is cut into bands of tile rows; in each band the tiles between the
-// leftmost and rightmost that can see a cell are traced, the rest written as misses. A band
+// the occupied cells (GpuAdf::occupied_cells) are projected, and the image is cut into bands
+// of tile rows; in each band the tiles between the leftmost and rightmost that can see a cell
+// are traced, the rest written as misses. That changes no pixel: the tracer evaluates the
+// reconstruction only inside surface leaves, at points of the ray, so a ray that hits (or
+// takes a step) passes through a surface leaf, and every surface leaf lies in an occupied
+// cell (tested). With no occupied cell, nothing can be hit and every tile is a miss. A band
 // grows by a row while that makes it trace fewer than kBandSlack needless tiles: each band
 // costs up to three dispatches (on lavapipe ~18 us each, about as much as 6 tiles of rays that
 // miss), so one band per row costs more than it saves.
 std::vector<Pass> plan_passes(const L::TraceParams& params, const GpuAdf& adf, bool cull) {
     const TileRect all = all_tiles(params.size.x, params.size.y);
     if (!cull) return {Pass{all, false}};
-    glm::dvec3 lo, hi;
-    adf_box(adf, lo, hi);
     std::vector<std::uint32_t> row_min(all.y1, all.x1), row_max(all.y1, 0);  // traced: [min, max)
-    auto mark = [&](const TileRect& r) {
+    const double side = 1.0 / double(1u << OCCUPANCY_LEVEL);
+    for (std::uint32_t code : adf.occupied_cells) {
+        const glm::dvec3 cell{double(code & 0xFFu), double((code >> 8) & 0xFFu), double(code >> 16)};
+        const TileRect r = tiles_reaching(params, cell * side, (cell + 1.0) * side);
+        if (r.x0 == all.x0 && r.y0 == all.y0 && r.x1 == all.x1 && r.y1 == all.y1) return {Pass{all, false}};
         for (std::uint32_t y = r.y0; y < r.y1; ++y)
             row_min[y] = std::min(row_min[y], r.x0), row_max[y] = std::max(row_max[y], r.x1);
-    };
-    if (adf.occupied_cells.empty()) {
-        mark(tiles_reaching(params, lo, hi));
-    } else {
-        const double side = 1.0 / double(1u << 5), margin = surface_margin(adf);
-        for (std::uint32_t code : adf.occupied_cells) {
-            const glm::dvec3 cell{double(code & 0xFFu), double((code >> 8) & 0xFFu), double(code >> 16)};
-            const glm::dvec3 a = glm::max(cell * side - margin, lo), b = glm::min((cell + 1.0) * side + margin, hi);
-            if (a.x > b.x || a.y > b.y || a.z > b.z) continue;
-            const TileRect r = tiles_reaching(params, a, b);
-            if (r.x0 == all.x0 && r.y0 == all.y0 && r.x1 == all.x1 && r.y1 == all.y1) return {Pass{all, false}};
-            if (!r.empty()) mark(r);
-        }
     }
     constexpr std::uint32_t kBandSlack = 18;
     std::vector<Pass> passes;
