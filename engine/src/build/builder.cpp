@@ -20,6 +20,7 @@
 #include <tuple>
 #include <vector>
 
+#include <glm/gtc/bitfield.hpp>
 #include <glm/gtc/packing.hpp>
 
 #include "format/gpu_layout.h"
@@ -44,18 +45,8 @@ Key make_key(const glm::ivec3& p) {
     return Key(p.x) | (Key(p.y) << kKeyBits) | (Key(p.z) << (2 * kKeyBits));
 }
 
-// The bits of x spread to every third position (x < 2^21).
-std::uint64_t spread_bits(std::uint64_t x) {
-    x &= 0x1fffff;
-    x = (x | x << 32) & 0x1f00000000ffffull;
-    x = (x | x << 16) & 0x1f0000ff0000ffull;
-    x = (x | x << 8) & 0x100f00f00f00f00full;
-    x = (x | x << 4) & 0x10c30c30c30c30c3ull;
-    x = (x | x << 2) & 0x1249249249249249ull;
-    return x;
-}
-
-// The inverse of spread_bits.
+// Every third bit of x, packed (the inverse of the spreading in glm::bitfieldInterleave,
+// which glm does not provide).
 std::uint64_t compact_bits(std::uint64_t x) {
     x &= 0x1249249249249249ull;
     x = (x | x >> 2) & 0x10c30c30c30c30c3ull;
@@ -69,8 +60,8 @@ std::uint64_t compact_bits(std::uint64_t x) {
 // A key's position along the Morton curve (x, y, z interleaved bit by bit), and back.
 std::uint64_t to_morton(Key key) {
     const Key mask = (Key(1) << kKeyBits) - 1;
-    return spread_bits(key & mask) | spread_bits((key >> kKeyBits) & mask) << 1 |
-           spread_bits(key >> (2 * kKeyBits)) << 2;
+    return glm::bitfieldInterleave(std::uint32_t(key & mask), std::uint32_t((key >> kKeyBits) & mask),
+                                   std::uint32_t(key >> (2 * kKeyBits)));
 }
 Key from_morton(std::uint64_t code) {
     return Key(compact_bits(code)) | Key(compact_bits(code >> 1)) << kKeyBits |
