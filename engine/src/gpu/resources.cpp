@@ -155,12 +155,6 @@ Status create_texel_view(Context& context, GpuBuffer& buffer, VkFormat format, c
     if (!(properties.bufferFeatures & VK_FORMAT_FEATURE_UNIFORM_TEXEL_BUFFER_BIT))
         return Error{context.device_name() + " cannot read format " + std::to_string(int(format)) +
                      " from a uniform texel buffer, which vkadf needs for the " + what};
-    const std::uint64_t texels = buffer.size / bytes_per_texel;
-    const std::uint32_t limit = context.properties().limits.maxTexelBufferElements;
-    if (texels > limit)
-        return Error{std::string("the ") + what + " (" + format_bytes(buffer.size) + ", " + std::to_string(texels) +
-                     " texels) exceeds " + context.device_name() + "'s texel-buffer limit of " +
-                     std::to_string(limit) + " texels; build with a lower max level or a larger max error"};
     VkBufferViewCreateInfo info{};
     info.sType = VK_STRUCTURE_TYPE_BUFFER_VIEW_CREATE_INFO;
     info.buffer = buffer.buffer;

@@ -42,7 +42,8 @@ Result<GpuBuffer> create_buffer(Context& context, VkDeviceSize size, VkBufferUsa
 // Also destroys the buffer's view, if it has one.
 void destroy_buffer(Context& context, GpuBuffer& buffer);
 // Gives `buffer` a view of all of it as texels of `format`, after checking that the device can
-// read that format from a uniform texel buffer and that the buffer is within its texel limit.
+// read that format from a uniform texel buffer. The caller checks maxTexelBufferElements
+// before it allocates (upload_adf does).
 Status create_texel_view(Context& context, GpuBuffer& buffer, VkFormat format, const char* what);
 
 // A host-visible, host-coherent buffer that stays mapped for its whole life (host-cached
