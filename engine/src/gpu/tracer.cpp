@@ -42,50 +42,65 @@ constexpr std::uint32_t kMaxBindings = 64;
 struct TileRect {
     std::uint32_t x0 = 0, y0 = 0, x1 = 0, y1 = 0;
     bool empty() const { return x0 >= x1 || y0 >= y1; }
+    bool operator==(const TileRect&) const = default;
 };
 
-TileRect all_tiles(std::uint32_t width, std::uint32_t height) {
-    return TileRect{0, 0, (width + L::TRACE_WORKGROUP_X - 1) / L::TRACE_WORKGROUP_X,
-                    (height + L::TRACE_WORKGROUP_Y - 1) / L::TRACE_WORKGROUP_Y};
-}
-
-// The tiles whose rays can reach the box [lo, hi] (root units), for the rays of TraceParams:
-// the box's corners projected through the pinhole, a pixel of margin, rounded out to whole
-// tiles. None when the whole box is behind the eye (rays only go forward); all when only part
-// of it is (the projection of the box is then not the hull of its corners' projections).
-TileRect tiles_reaching(const L::TraceParams& p, const glm::dvec3& lo, const glm::dvec3& hi) {
-    const std::uint32_t width = p.size.x, height = p.size.y;
-    const TileRect all = all_tiles(width, height);
-    // A point eye + s (forward + x right + y up) has (s, s x, s y) = M^-1 (point - eye).
-    const glm::dmat3 m{glm::dvec3(p.forward), glm::dvec3(p.right), glm::dvec3(p.up)};
-    const double det = glm::determinant(m);
-    if (!std::isfinite(det) || std::fabs(det) < 1e-12) return all;
-    const glm::dmat3 inverse = glm::inverse(m);
-    double x_min = HUGE_VAL, x_max = -HUGE_VAL, y_min = HUGE_VAL, y_max = -HUGE_VAL;
-    int behind = 0;
-    for (int c = 0; c < 8; ++c) {
-        const glm::dvec3 corner{c & 1 ? hi.x : lo.x, c & 2 ? hi.y : lo.y, c & 4 ? hi.z : lo.z};
-        const glm::dvec3 v = inverse * (corner - glm::dvec3(p.eye));
-        if (!(v.x > 1e-9)) {
-            ++behind;
-            continue;
-        }
-        x_min = std::min(x_min, v.y / v.x), x_max = std::max(x_max, v.y / v.x);
-        y_min = std::min(y_min, v.z / v.x), y_max = std::max(y_max, v.z / v.x);
+// Which tiles the rays of TraceParams can reach a box from; made once per frame.
+class TileProjection {
+public:
+    explicit TileProjection(const L::TraceParams& p)
+        : width_(p.size.x),
+          height_(p.size.y),
+          all_{0, 0, (width_ + L::TRACE_WORKGROUP_X - 1) / L::TRACE_WORKGROUP_X,
+               (height_ + L::TRACE_WORKGROUP_Y - 1) / L::TRACE_WORKGROUP_Y},
+          eye_(p.eye) {
+        // A point eye + s (forward + x right + y up) has (s, s x, s y) = M^-1 (point - eye).
+        const glm::dmat3 m{glm::dvec3(p.forward), glm::dvec3(p.right), glm::dvec3(p.up)};
+        const double det = glm::determinant(m);
+        invertible_ = std::isfinite(det) && std::fabs(det) >= 1e-12;
+        if (invertible_) inverse_ = glm::inverse(m);
     }
-    if (behind == 8) return TileRect{};
-    if (behind > 0) return all;
-    // Pixel i has x = 2 (i + 0.5) / W - 1, pixel j has y = 1 - 2 (j + 0.5) / H.
-    const double i0 = (x_min + 1.0) * 0.5 * width - 1.5, i1 = (x_max + 1.0) * 0.5 * width + 0.5;
-    const double j0 = (1.0 - y_max) * 0.5 * height - 1.5, j1 = (1.0 - y_min) * 0.5 * height + 0.5;
-    if (!(i1 >= 0.0 && j1 >= 0.0 && i0 <= double(width) && j0 <= double(height))) return TileRect{};
-    auto tile = [](double pixel, std::uint32_t side, std::uint32_t tiles, bool end) {
-        const double t = std::clamp(std::floor(std::max(pixel, 0.0) / side), 0.0, double(tiles - 1));
-        return std::uint32_t(t) + (end ? 1u : 0u);
-    };
-    return TileRect{tile(i0, L::TRACE_WORKGROUP_X, all.x1, false), tile(j0, L::TRACE_WORKGROUP_Y, all.y1, false),
-                    tile(i1, L::TRACE_WORKGROUP_X, all.x1, true), tile(j1, L::TRACE_WORKGROUP_Y, all.y1, true)};
-}
+    const TileRect& all() const { return all_; }
+
+    // The tiles whose rays can reach the box [lo, hi] (root units): the box's corners projected
+    // through the pinhole, a pixel of margin, rounded out to whole tiles. None when the whole
+    // box is behind the eye (rays only go forward); all when only part of it is (the projection
+    // of the box is then not the hull of its corners' projections).
+    TileRect reaching(const glm::dvec3& lo, const glm::dvec3& hi) const {
+        if (!invertible_) return all_;
+        double x_min = HUGE_VAL, x_max = -HUGE_VAL, y_min = HUGE_VAL, y_max = -HUGE_VAL;
+        int behind = 0;
+        for (int c = 0; c < 8; ++c) {
+            const glm::dvec3 corner{c & 1 ? hi.x : lo.x, c & 2 ? hi.y : lo.y, c & 4 ? hi.z : lo.z};
+            const glm::dvec3 v = inverse_ * (corner - eye_);
+            if (!(v.x > 1e-9)) {
+                ++behind;
+                continue;
+            }
+            x_min = std::min(x_min, v.y / v.x), x_max = std::max(x_max, v.y / v.x);
+            y_min = std::min(y_min, v.z / v.x), y_max = std::max(y_max, v.z / v.x);
+        }
+        if (behind == 8) return TileRect{};
+        if (behind > 0) return all_;
+        // Pixel i has x = 2 (i + 0.5) / W - 1, pixel j has y = 1 - 2 (j + 0.5) / H.
+        const double i0 = (x_min + 1.0) * 0.5 * width_ - 1.5, i1 = (x_max + 1.0) * 0.5 * width_ + 0.5;
+        const double j0 = (1.0 - y_max) * 0.5 * height_ - 1.5, j1 = (1.0 - y_min) * 0.5 * height_ + 0.5;
+        if (!(i1 >= 0.0 && j1 >= 0.0 && i0 <= double(width_) && j0 <= double(height_))) return TileRect{};
+        auto tile = [](double pixel, std::uint32_t side, std::uint32_t tiles, bool end) {
+            const double t = std::clamp(std::floor(std::max(pixel, 0.0) / side), 0.0, double(tiles - 1));
+            return std::uint32_t(t) + (end ? 1u : 0u);
+        };
+        return TileRect{tile(i0, L::TRACE_WORKGROUP_X, all_.x1, false), tile(j0, L::TRACE_WORKGROUP_Y, all_.y1, false),
+                        tile(i1, L::TRACE_WORKGROUP_X, all_.x1, true), tile(j1, L::TRACE_WORKGROUP_Y, all_.y1, true)};
+    }
+
+private:
+    std::uint32_t width_, height_;
+    TileRect all_;
+    glm::dvec3 eye_;
+    bool invertible_ = false;
+    glm::dmat3 inverse_{1.0};
+};
 
 // One dispatch of record(): a rectangle of tiles, traced or written as misses.
 struct Pass {
@@ -101,21 +116,23 @@ struct Pass {
 // takes a step) passes through a surface leaf, and every surface leaf lies in an occupied
 // cell (tested). With no occupied cell, nothing can be hit and every tile is a miss. A band
 // grows by a row while that makes it trace fewer than kBandSlack needless tiles: each band
-// costs up to three dispatches (on lavapipe ~18 us each, about as much as 6 tiles of rays that
-// miss), so one band per row costs more than it saves.
+// costs up to three dispatches, ~35 us each on lavapipe, about as much as 12 tiles of rays
+// that miss (bunny 512²: one band per tile row made 131 dispatches instead of 17 and the
+// frame 3.5 ms slower, though it traced 189 tiles fewer).
 std::vector<Pass> plan_passes(const L::TraceParams& params, const GpuAdf& adf, bool cull) {
-    const TileRect all = all_tiles(params.size.x, params.size.y);
+    const TileProjection projection(params);
+    const TileRect all = projection.all();
     if (!cull) return {Pass{all, false}};
     std::vector<std::uint32_t> row_min(all.y1, all.x1), row_max(all.y1, 0);  // traced: [min, max)
     const double side = 1.0 / double(1u << OCCUPANCY_LEVEL);
     for (std::uint32_t code : adf.occupied_cells) {
         const glm::dvec3 cell{double(code & 0xFFu), double((code >> 8) & 0xFFu), double(code >> 16)};
-        const TileRect r = tiles_reaching(params, cell * side, (cell + 1.0) * side);
-        if (r.x0 == all.x0 && r.y0 == all.y0 && r.x1 == all.x1 && r.y1 == all.y1) return {Pass{all, false}};
+        const TileRect r = projection.reaching(cell * side, (cell + 1.0) * side);
+        if (r == all) return {Pass{all, false}};
         for (std::uint32_t y = r.y0; y < r.y1; ++y)
             row_min[y] = std::min(row_min[y], r.x0), row_max[y] = std::max(row_max[y], r.x1);
     }
-    constexpr std::uint32_t kBandSlack = 18;
+    constexpr std::uint32_t kBandSlack = 36;
     std::vector<Pass> passes;
     for (std::uint32_t y0 = 0, y1 = 0; y0 < all.y1; y0 = y1) {
         // The band [y0, y1): rows with nothing to trace go together, and so do rows whose
