@@ -181,6 +181,7 @@ VKADF_CONST BINDING_DEPTH = 4u;    // trace: storage image r32f, t along the uni
 VKADF_CONST BINDING_NORMAL = 5u;   // trace: storage image rgba32f, unit normal (world), w = hit
 VKADF_CONST BINDING_STATS = 6u;    // trace: storage image r32ui, steps | cells << 16
 VKADF_CONST BINDING_HW_DEPTH = 7u; // trace: storage image r32f, clip z / clip w of the hit
+VKADF_CONST BINDING_TILES = 8u;    // trace: uniform texel buffer R32_UINT, the tile list (below)
 VKADF_CONST BINDING_PROBE_POINTS = 3u;   // probe: storage buffer vec4 (world xyz)
 VKADF_CONST BINDING_PROBE_RESULTS = 4u;  // probe: storage buffer vec4 (distance, gradient)
 VKADF_CONST BINDING_PROBE_CELLS = 5u;    // probe: storage buffer uvec4 (leaf level, cell position)
@@ -228,8 +229,8 @@ struct TraceParams {
     vec4 eye;       // xyz: ray origin (root units); w: hit epsilon (root units)
     vec4 forward;   // xyz: direction through the image centre (not normalized); w: step scale
     vec4 right;     // xyz: d direction / d x; w: world units per root unit along the ray
-    vec4 up;        // xyz: d direction / d y; w: the dispatch's first tile, as uint bits:
-                    // x | y << 16 (tiles of TRACE_WORKGROUP_X x TRACE_WORKGROUP_Y pixels)
+    vec4 up;        // xyz: d direction / d y; w: the dispatch's first entry in the tile list,
+                    // as uint bits: workgroup g renders the tile of entry w + g.x
     vec4 depth_z;   // clip z of a hit point p (root units) = dot(depth_z, vec4(p, 1))
     vec4 depth_w;   // clip w likewise: hardware depth = clip z / clip w (OUTPUT_HW_DEPTH)
     vec4 rotation;  // unit quaternion (x, y, z, w): ADF space -> world, for normals
@@ -241,6 +242,12 @@ struct ProbeParams {
     vec4 root;       // xyz: root min; w: root side
     uvec4 count;     // x: number of points
 };
+
+// The tile list: one uint per tile of TRACE_WORKGROUP_X x TRACE_WORKGROUP_Y pixels, x | y << 16
+// (tile coordinates). record() writes it each frame, the tiles to trace first and the tiles
+// of misses after them, and dispatches exactly as many workgroups as each part has entries,
+// so that two dispatches cover any set of tiles whatever its shape.
+VKADF_CONST TILE_Y_SHIFT = 16u;
 
 // Per-pixel statistics written with OUTPUT_STATS (r32ui): steps | cells << 16.
 VKADF_CONST STATS_CELLS_SHIFT = 16u;

@@ -17,12 +17,14 @@ layout(constant_id = 3) const bool MISSES_ONLY = false;   // SPEC_MISSES_ONLY: n
 // the same cells) instead of a thin 8x1 row.
 layout(local_size_x = TRACE_WORKGROUP_X * TRACE_WORKGROUP_Y) in;
 
+layout(set = 0, binding = BINDING_TILES) uniform usamplerBuffer tile_texels;
+
 uvec2 tile_pixel() {
     uint i = gl_LocalInvocationIndex;
     uvec2 inside = uvec2((i & 1u) | ((i >> 1u) & 2u) | ((i >> 2u) & 4u),
                          ((i >> 1u) & 1u) | ((i >> 2u) & 2u) | ((i >> 3u) & 4u));
-    uint first = floatBitsToUint(params.up.w);
-    uvec2 tile = gl_WorkGroupID.xy + uvec2(first & 0xFFFFu, first >> 16u);
+    uint code = texelFetch(tile_texels, int(floatBitsToUint(params.up.w) + gl_WorkGroupID.x)).x;
+    uvec2 tile = uvec2(code & ((1u << TILE_Y_SHIFT) - 1u), code >> TILE_Y_SHIFT);
     return tile * uvec2(TRACE_WORKGROUP_X, TRACE_WORKGROUP_Y) + inside;
 }
 

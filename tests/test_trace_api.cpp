@@ -287,6 +287,41 @@ TEST(TraceApi, TileCullingChangesNoPixel) {
     test::expect_validation_clean(*scene->context);
 }
 
+// The tile list is dispatched in runs of at most maxComputeWorkGroupCount[0] workgroups
+// (65535 on lavapipe): an image of 257 x 256 tiles needs two dispatches for the traced tiles
+// (culling off) or for the misses (culling on, the model a few pixels wide). Every pixel must
+// still be written exactly once, the same either way.
+TEST(TraceApi, TileListsLongerThanOneDispatchCoverEveryPixel) {
+    auto scene = make_scene();
+    ASSERT_TRUE(scene);
+    const std::uint32_t width = 257 * 8, height = 256 * 8;
+    ASSERT_GT(std::uint64_t(width / 8) * (height / 8),
+              std::uint64_t(scene->context->properties().limits.maxComputeWorkGroupCount[0]));
+    auto renderer = OffscreenRenderer::create(*scene->context, *scene->tracer, width, height);
+    ASSERT_TRUE(renderer.ok()) << renderer.message();
+    Camera camera = orbit(scene->adf);
+    const glm::vec3 centre = 0.5f * (scene->adf.bbox_min + scene->adf.bbox_max);
+    camera.eye = centre + 40.0f * (camera.eye - centre);  // the model in the middle, small
+    TraceOptions culled;
+    culled.normal = false;
+    TraceOptions everything = culled;
+    everything.cull_tiles = false;
+    auto a = renderer.value()->render(scene->gpu, camera, culled);
+    auto b = renderer.value()->render(scene->gpu, camera, everything);
+    ASSERT_TRUE(a.ok() && b.ok()) << a.message() << b.message();
+    std::size_t unwritten = 0, hits = 0;
+    for (std::size_t p = 0; p < a->depth.size(); ++p) {
+        unwritten += a->colour[4 * p + 3] != 255;  // every pixel, hit or miss, has alpha 1
+        hits += std::isfinite(a->depth[p]);
+    }
+    EXPECT_EQ(unwritten, 0u);
+    EXPECT_GT(hits, 0u);
+    EXPECT_EQ(a->colour, b->colour);
+    EXPECT_EQ(0, std::memcmp(a->depth.data(), b->depth.data(), a->depth.size() * sizeof(float)));
+    renderer.value().reset();
+    test::expect_validation_clean(*scene->context);
+}
+
 // A telephoto view from far away: the eye 40 diagonals out, a 1-degree field of view. Ray
 // parameters then reach ~60 root sides, where a float step of 1e-6 past a cell face rounds
 // away and rays used to stall at the first face they met (and miss). The tracer counts t from

@@ -5,11 +5,14 @@
 //  - before: every target image is in VK_IMAGE_LAYOUT_GENERAL and earlier accesses to it have
 //    been made available to VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT / VK_ACCESS_SHADER_WRITE_BIT
 //    by the host's own barrier; the GpuAdf is as upload_adf() left it.
-//  - during: a few vkCmdDispatch (one per band of tile rows or fewer, up to three per band)
-//    write the targets (storage-image writes only) and read the ADF: they trace the tiles whose
-//    rays can reach a part of the ADF that can hold the surface and write misses around them.
-//    Between them record() inserts COMPUTE_SHADER / SHADER_WRITE memory barriers, and no
-//    others; it changes no layout.
+//  - during: record() first writes the frame's tile list into the binding's own buffer
+//    (vkCmdUpdateBuffer, so the command buffer must be outside a render pass, as dispatches
+//    are), between an execution barrier COMPUTE_SHADER -> TRANSFER and a TRANSFER_WRITE ->
+//    SHADER_READ barrier on that buffer. Then two vkCmdDispatch (more only for lists longer
+//    than maxComputeWorkGroupCount[0]) write the targets (storage-image writes only) and read
+//    the ADF: the first traces the tiles whose rays can reach a part of the ADF that can hold
+//    the surface, the second writes misses to the others. Between dispatches record() inserts
+//    COMPUTE_SHADER / SHADER_WRITE memory barriers. It changes no layout.
 //  - after: the host inserts a barrier from COMPUTE_SHADER / SHADER_WRITE to whatever reads
 //    the images next.
 #pragma once
@@ -80,9 +83,12 @@ TraceCamera trace_camera(const Camera& camera, std::uint32_t width, std::uint32_
 // Any perspective projection works, off-centre included.
 Result<TraceCamera> trace_camera(const glm::mat4& view, const glm::mat4& projection);
 
-// A descriptor set tying one GpuAdf to one set of targets; make one per swapchain image.
+// A descriptor set tying one GpuAdf to one set of targets, and the small buffer record()
+// writes the frame's tile list to; make one per swapchain image (or frame in flight), and give
+// it back with Tracer::unbind.
 struct TraceBinding {
     VkDescriptorSet set = VK_NULL_HANDLE;
+    GpuBuffer tiles;  // one uint per 8x8 tile of the targets, written by record()
     Mode mode = Mode::pseudo_tricubic;
     std::uint32_t width = 0, height = 0;
     bool has_depth = false, has_normal = false, has_stats = false, has_hw_depth = false;

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <tuple>
+#include <utility>
 #include <vector>
 
 #include <glm/gtc/matrix_transform.hpp>
@@ -102,66 +104,58 @@ private:
     glm::dmat3 inverse_{1.0};
 };
 
-// One dispatch of record(): a rectangle of tiles, traced or written as misses.
-struct Pass {
-    TileRect tiles;
-    bool misses = false;
+// The tile list of a frame (layout.h, "The tile list"): the tiles to trace, then the tiles of
+// misses.
+struct TileList {
+    std::vector<std::uint32_t> codes;
+    std::uint32_t traced = 0;  // codes[0, traced) are traced
 };
 
-// The dispatches that cover the image. Without culling, one that traces every tile. With it:
-// the occupied cells (GpuAdf::occupied_cells) are projected, and the image is cut into bands
-// of tile rows; in each band the tiles between the leftmost and rightmost that can see a cell
-// are traced, the rest written as misses. That changes no pixel: the tracer evaluates the
-// reconstruction only inside surface leaves, at points of the ray, so a ray that hits (or
-// takes a step) passes through a surface leaf, and every surface leaf lies in an occupied
-// cell (tested). With no occupied cell, nothing can be hit and every tile is a miss. A band
-// grows by a row while that makes it trace fewer than kBandSlack needless tiles: each band
-// costs up to three dispatches, ~35 us each on lavapipe, about as much as 12 tiles of rays
-// that miss (bunny 512²: one band per tile row made 131 dispatches instead of 17 and the
-// frame 3.5 ms slower, though it traced 189 tiles fewer).
-std::vector<Pass> plan_passes(const L::TraceParams& params, const GpuAdf& adf, bool cull) {
+std::uint32_t tile_code(std::uint32_t x, std::uint32_t y) { return x | (y << L::TILE_Y_SHIFT); }
+
+// Without culling every tile is traced. With it, the occupied cells (GpuAdf::occupied_cells)
+// are projected and only the tiles whose rays can reach one are traced; the others get misses.
+// That changes no pixel: the tracer evaluates the reconstruction only inside surface leaves, at
+// points of the ray, so a ray that hits (or takes a step) passes through a surface leaf, and
+// every surface leaf lies in an occupied cell (tested). With no occupied cell, nothing can be
+// hit and every tile is a miss. The projections are summed row by row as +1 at a rectangle's
+// first tile and -1 past its last, so the cost is one step per row of each cell's rectangle.
+TileList plan_tiles(const L::TraceParams& params, const GpuAdf& adf, bool cull) {
     const TileProjection projection(params);
     const TileRect all = projection.all();
-    if (!cull) return {Pass{all, false}};
-    std::vector<std::uint32_t> row_min(all.y1, all.x1), row_max(all.y1, 0);  // traced: [min, max)
+    TileList list;
+    list.codes.reserve(std::size_t(all.x1) * all.y1);
+    auto trace_all = [&] {
+        list.codes.clear();
+        for (std::uint32_t y = 0; y < all.y1; ++y)
+            for (std::uint32_t x = 0; x < all.x1; ++x) list.codes.push_back(tile_code(x, y));
+        list.traced = std::uint32_t(list.codes.size());
+        return list;
+    };
+    if (!cull) return trace_all();
+    const std::uint32_t stride = all.x1 + 1;
+    std::vector<std::int32_t> edges(std::size_t(stride) * all.y1, 0);
     const double side = 1.0 / double(1u << OCCUPANCY_LEVEL);
     for (std::uint32_t code : adf.occupied_cells) {
         const glm::dvec3 cell{double(code & 0xFFu), double((code >> 8) & 0xFFu), double(code >> 16)};
         const TileRect r = projection.reaching(cell * side, (cell + 1.0) * side);
-        if (r == all) return {Pass{all, false}};
-        for (std::uint32_t y = r.y0; y < r.y1; ++y)
-            row_min[y] = std::min(row_min[y], r.x0), row_max[y] = std::max(row_max[y], r.x1);
-    }
-    constexpr std::uint32_t kBandSlack = 36;
-    std::vector<Pass> passes;
-    for (std::uint32_t y0 = 0, y1 = 0; y0 < all.y1; y0 = y1) {
-        // The band [y0, y1): rows with nothing to trace go together, and so do rows whose
-        // spans the band's hull covers without wasting more than kBandSlack tiles.
-        std::uint32_t x0 = row_min[y0], x1 = row_max[y0], wasted = 0, covered = x1 > x0 ? x1 - x0 : 0;
-        for (y1 = y0 + 1; y1 < all.y1; ++y1) {
-            const bool empty = row_min[y1] >= row_max[y1];
-            if (empty != (x0 >= x1)) break;
-            if (empty) continue;
-            const std::uint32_t a = std::min(x0, row_min[y1]), b = std::max(x1, row_max[y1]);
-            const std::uint32_t rows = y1 - y0 + 1, waste = (b - a) * rows - (covered + row_max[y1] - row_min[y1]);
-            if (waste > wasted + kBandSlack) break;
-            x0 = a, x1 = b, wasted = waste, covered += row_max[y1] - row_min[y1];
+        if (r == all) return trace_all();
+        for (std::uint32_t y = r.y0; y < r.y1; ++y) {
+            ++edges[std::size_t(y) * stride + r.x0];
+            --edges[std::size_t(y) * stride + r.x1];
         }
-        if (x0 >= x1) {
-            // Nothing to trace in this band: one miss pass, joined to the band above if that
-            // was all misses too.
-            if (!passes.empty() && passes.back().misses && passes.back().tiles.x0 == 0 &&
-                passes.back().tiles.x1 == all.x1 && passes.back().tiles.y1 == y0)
-                passes.back().tiles.y1 = y1;
-            else
-                passes.push_back({{0, y0, all.x1, y1}, true});
-            continue;
-        }
-        passes.push_back({{x0, y0, x1, y1}, false});
-        if (x0 > 0) passes.push_back({{0, y0, x0, y1}, true});
-        if (x1 < all.x1) passes.push_back({{x1, y0, all.x1, y1}, true});
     }
-    return passes;
+    std::vector<std::uint32_t> misses;
+    for (std::uint32_t y = 0; y < all.y1; ++y) {
+        std::int32_t covering = 0;
+        for (std::uint32_t x = 0; x < all.x1; ++x) {
+            covering += edges[std::size_t(y) * stride + x];
+            (covering > 0 ? list.codes : misses).push_back(tile_code(x, y));
+        }
+    }
+    list.traced = std::uint32_t(list.codes.size());
+    list.codes.insert(list.codes.end(), misses.begin(), misses.end());
+    return list;
 }
 
 Status validate(const TraceOptions& options) {
@@ -185,7 +179,7 @@ Result<std::unique_ptr<Tracer>> Tracer::create(Context& context) {
         VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER,
         VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_IMAGE,
         VK_DESCRIPTOR_TYPE_STORAGE_IMAGE, VK_DESCRIPTOR_TYPE_STORAGE_IMAGE,
-        VK_DESCRIPTOR_TYPE_STORAGE_IMAGE, VK_DESCRIPTOR_TYPE_STORAGE_IMAGE};
+        VK_DESCRIPTOR_TYPE_STORAGE_IMAGE, VK_DESCRIPTOR_TYPE_STORAGE_IMAGE, VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER};
     auto pipeline = create_compute_pipeline(context, trace_comp_spirv, sizeof(trace_comp_spirv), bindings,
                                             sizeof(L::TraceParams));
     if (!pipeline) return Error{"cannot create the tracer: " + pipeline.message()};
@@ -211,7 +205,7 @@ Result<std::unique_ptr<Tracer>> Tracer::create(Context& context) {
         return s.error();
 
     VkDescriptorPoolSize sizes[] = {
-        {VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, 3 * kMaxBindings},
+        {VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, 4 * kMaxBindings},
         {VK_DESCRIPTOR_TYPE_STORAGE_IMAGE, 5 * kMaxBindings},
     };
     VkDescriptorPoolCreateInfo pool_info{};
@@ -235,17 +229,37 @@ Result<TraceBinding> Tracer::bind(const GpuAdf& adf, const TraceTargets& targets
         return Error{"cannot create the tracer pipeline for this ADF: " + s.message()};
     if (targets.width == 0 || targets.height == 0 || targets.width > kMaxImageSide || targets.height > kMaxImageSide)
         return Error{"trace targets must be 1.." + std::to_string(kMaxImageSide) + " pixels on each side"};
+    // The tile list's buffer (layout.h, "The tile list"): one uint per tile.
+    const std::uint64_t tile_count = std::uint64_t((targets.width + L::TRACE_WORKGROUP_X - 1) / L::TRACE_WORKGROUP_X) *
+                                     ((targets.height + L::TRACE_WORKGROUP_Y - 1) / L::TRACE_WORKGROUP_Y);
+    const std::uint32_t max_texels = impl_->context->properties().limits.maxTexelBufferElements;
+    if (tile_count > max_texels)
+        return Error{"trace targets of " + std::to_string(targets.width) + "x" + std::to_string(targets.height) +
+                     " pixels need a list of " + std::to_string(tile_count) +
+                     " tiles, more than this device's texel buffers hold (" + std::to_string(max_texels) +
+                     "); use smaller targets"};
+    TraceBinding binding;
+    auto tiles = create_buffer(*impl_->context, tile_count * sizeof(std::uint32_t),
+                               VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT,
+                               VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT, "tile list buffer");
+    if (!tiles) return tiles.error();
+    binding.tiles = tiles.value();
+    if (Status s = create_texel_view(*impl_->context, binding.tiles, VK_FORMAT_R32_UINT, "tile list buffer"); !s) {
+        destroy_buffer(*impl_->context, binding.tiles);
+        return s.error();
+    }
     VkDevice device = impl_->context->device();
     VkDescriptorSetAllocateInfo alloc{};
     alloc.sType = VK_STRUCTURE_TYPE_DESCRIPTOR_SET_ALLOCATE_INFO;
     alloc.descriptorPool = impl_->pool;
     alloc.descriptorSetCount = 1;
     alloc.pSetLayouts = &impl_->pipeline.set_layout;
-    TraceBinding binding;
     if (Status s = vk_check(vkAllocateDescriptorSets(device, &alloc, &binding.set),
                             "vkAllocateDescriptorSets (more than 64 trace bindings alive?)");
-        !s)
+        !s) {
+        destroy_buffer(*impl_->context, binding.tiles);
         return s.error();
+    }
 
     auto or_placeholder = [](VkImageView view, const GpuImage& placeholder) {
         return view ? view : placeholder.view;
@@ -256,15 +270,16 @@ Result<TraceBinding> Tracer::bind(const GpuAdf& adf, const TraceTargets& targets
         {VK_NULL_HANDLE, or_placeholder(targets.normal, impl_->placeholder_rgba32f), VK_IMAGE_LAYOUT_GENERAL},
         {VK_NULL_HANDLE, or_placeholder(targets.stats, impl_->placeholder_r32ui), VK_IMAGE_LAYOUT_GENERAL},
         {VK_NULL_HANDLE, or_placeholder(targets.hw_depth, impl_->placeholder_r32f), VK_IMAGE_LAYOUT_GENERAL}};
-    VkWriteDescriptorSet writes[8] = {};
-    for (std::uint32_t i = 0; i < 8; ++i) {
+    VkWriteDescriptorSet writes[9] = {};
+    for (std::uint32_t i = 0; i < 9; ++i) {
         writes[i].sType = VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET;
         writes[i].dstSet = binding.set;
         writes[i].dstBinding = i;
         writes[i].descriptorCount = 1;
     }
     for (auto [at, view] : {std::pair{L::BINDING_NODES, &adf.nodes.view}, std::pair{L::BINDING_BUCKETS, &adf.buckets.view},
-                            std::pair{L::BINDING_CORNERS, &adf.corners.view}}) {
+                            std::pair{L::BINDING_CORNERS, &adf.corners.view},
+                            std::pair{L::BINDING_TILES, static_cast<const VkBufferView*>(&binding.tiles.view)}}) {
         writes[at].descriptorType = VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER;
         writes[at].pTexelBufferView = view;
     }
@@ -272,7 +287,7 @@ Result<TraceBinding> Tracer::bind(const GpuAdf& adf, const TraceTargets& targets
         writes[L::BINDING_COLOUR + i].descriptorType = VK_DESCRIPTOR_TYPE_STORAGE_IMAGE;
         writes[L::BINDING_COLOUR + i].pImageInfo = &images[i];
     }
-    vkUpdateDescriptorSets(device, 8, writes, 0, nullptr);
+    vkUpdateDescriptorSets(device, 9, writes, 0, nullptr);
     binding.mode = adf.mode;
     binding.upload_id = adf.upload_id;
     binding.width = targets.width;
@@ -287,6 +302,7 @@ Result<TraceBinding> Tracer::bind(const GpuAdf& adf, const TraceTargets& targets
 void Tracer::unbind(TraceBinding& binding) {
     if (binding.set) vkFreeDescriptorSets(impl_->context->device(), impl_->pool, 1, &binding.set);
     binding.set = VK_NULL_HANDLE;
+    destroy_buffer(*impl_->context, binding.tiles);
 }
 
 TraceCamera trace_camera(const Camera& camera, std::uint32_t width, std::uint32_t height) {
@@ -392,33 +408,54 @@ Status Tracer::record(VkCommandBuffer cmd, const TraceBinding& binding, const Gp
     // Which tiles are traced: with culling, those whose rays can reach a part of the ADF that
     // can hold the surface; the others get misses from the variant without the tracer's code
     // (see layout.h on why a tile of misses costs the whole tracer otherwise).
-    const std::vector<Pass> passes = plan_passes(params, adf, options.cull_tiles);
+    const TileList tiles = plan_tiles(params, adf, options.cull_tiles);
 
     // bind() made the plain variant; the others are made the first time a frame needs them.
     const bool effects = options.soft_shadows || options.ambient_occlusion;
-    auto variant = [&](const Pass& pass) { return pipeline_variant(adf, effects && !pass.misses, pass.misses); };
+    const std::uint32_t traced_variant = pipeline_variant(adf, effects, false);
+    const std::uint32_t misses_variant = pipeline_variant(adf, false, true);
     if (!impl_->pipeline.pipelines[pipeline_variant(adf)])
         return Error{"the trace binding was made by another tracer (bind the ADF with this one)"};
-    for (const Pass& pass : passes)
-        if (Status s = ensure_variant(*impl_->context, impl_->pipeline, variant(pass)); !s)
+    for (auto [v, needed] : {std::pair{traced_variant, tiles.traced > 0}, std::pair{misses_variant, tiles.traced < tiles.codes.size()}})
+        if (Status s = needed ? ensure_variant(*impl_->context, impl_->pipeline, v) : success(); !s)
             return Error{"cannot create the tracer pipeline: " + s.message()};
+
+    // The list goes into the binding's buffer through the command buffer, so that it is
+    // ordered with the frames on the queue: first after every earlier dispatch that read it
+    // (an execution dependency is enough for a write after a read), then before these.
+    vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_PIPELINE_STAGE_TRANSFER_BIT, 0, 0, nullptr, 0,
+                         nullptr, 0, nullptr);
+    const std::size_t bytes = tiles.codes.size() * sizeof(std::uint32_t);
+    constexpr std::size_t kUpdateLimit = 65536;  // vkCmdUpdateBuffer's most bytes per call
+    for (std::size_t offset = 0; offset < bytes; offset += kUpdateLimit)
+        vkCmdUpdateBuffer(cmd, binding.tiles.buffer, offset, std::min(kUpdateLimit, bytes - offset),
+                          reinterpret_cast<const std::uint8_t*>(tiles.codes.data()) + offset);
+    buffer_barrier(cmd, binding.tiles.buffer, VK_PIPELINE_STAGE_TRANSFER_BIT, VK_ACCESS_TRANSFER_WRITE_BIT,
+                   VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_ACCESS_SHADER_READ_BIT);
+
     vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, impl_->pipeline.layout, 0, 1, &binding.set, 0,
                             nullptr);
-    for (std::size_t i = 0; i < passes.size(); ++i) {
-        if (i > 0) {
-            // The passes write disjoint pixels of the same images; the barrier keeps that
-            // well-defined for the synchronisation rules, which see whole images.
-            VkMemoryBarrier barrier{VK_STRUCTURE_TYPE_MEMORY_BARRIER, nullptr, VK_ACCESS_SHADER_WRITE_BIT,
-                                    VK_ACCESS_SHADER_WRITE_BIT};
-            vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, 0, 1,
-                                 &barrier, 0, nullptr, 0, nullptr);
+    // Two runs of the list, each in dispatches of at most the device's workgroup count.
+    const std::uint32_t max_groups = impl_->context->properties().limits.maxComputeWorkGroupCount[0];
+    bool first_dispatch = true;
+    for (auto [begin, end, variant] : {std::tuple{0u, tiles.traced, traced_variant},
+                                       std::tuple{tiles.traced, std::uint32_t(tiles.codes.size()), misses_variant}}) {
+        if (begin == end) continue;
+        vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, impl_->pipeline.pipelines[variant]);
+        for (std::uint32_t first = begin; first < end; first += max_groups) {
+            if (!first_dispatch) {
+                // The dispatches write disjoint pixels of the same images; the barrier keeps
+                // that well-defined for the synchronisation rules, which see whole images.
+                VkMemoryBarrier barrier{VK_STRUCTURE_TYPE_MEMORY_BARRIER, nullptr, VK_ACCESS_SHADER_WRITE_BIT,
+                                        VK_ACCESS_SHADER_WRITE_BIT};
+                vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT,
+                                     0, 1, &barrier, 0, nullptr, 0, nullptr);
+            }
+            first_dispatch = false;
+            std::memcpy(&params.up.w, &first, sizeof(first));
+            vkCmdPushConstants(cmd, impl_->pipeline.layout, VK_SHADER_STAGE_COMPUTE_BIT, 0, sizeof(params), &params);
+            vkCmdDispatch(cmd, std::min(max_groups, end - first), 1, 1);
         }
-        const TileRect& r = passes[i].tiles;
-        const std::uint32_t first_tile = r.x0 | (r.y0 << 16);
-        std::memcpy(&params.up.w, &first_tile, sizeof(first_tile));
-        vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, impl_->pipeline.pipelines[variant(passes[i])]);
-        vkCmdPushConstants(cmd, impl_->pipeline.layout, VK_SHADER_STAGE_COMPUTE_BIT, 0, sizeof(params), &params);
-        vkCmdDispatch(cmd, r.x1 - r.x0, r.y1 - r.y0, 1);
     }
     return success();
 }
