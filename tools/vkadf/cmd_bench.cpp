@@ -151,7 +151,7 @@ int cmd_bench(int argc, char** argv) {
         auto gpu = upload_adf(ctx, adf);
         if (!gpu) return fail(gpu.message());
         GpuAdf gpu_adf = gpu.value();
-        std::vector<double> gpu_ms, wall_ms;
+        std::vector<double> gpu_ms, wall_ms, record_ms;
         double steps_sum = 0.0, cells_sum = 0.0, steps_max = 0.0, hits = 0.0, rays = 0.0;
         const int views = sweep > 0 ? sweep : 1;
         Status status = success();
@@ -193,6 +193,7 @@ int cmd_bench(int argc, char** argv) {
                 if (i >= warmup.value()) {
                     gpu_ms.push_back(timing.gpu_ms);
                     wall_ms.push_back(timing.wall_ms);
+                    record_ms.push_back(timing.record_ms);
                 }
             }
             std::fprintf(stderr, "\r  %s: view %d/%d", label.c_str(), v + 1, views);
@@ -214,6 +215,7 @@ int cmd_bench(int argc, char** argv) {
         j["min_ms"] = percentile(gpu_ms, 0.0);
         j["wall_median_ms"] = percentile(wall_ms, 0.5);
         j["wall_p95_ms"] = percentile(wall_ms, 0.95);
+        j["record_median_ms"] = percentile(record_ms, 0.5);
         j["mrays_per_s"] = pixels / (median * 1e3);
         j["mean_steps"] = steps_sum / rays;
         j["max_steps"] = steps_max;

@@ -123,8 +123,9 @@ private:
 };
 
 struct FrameTiming {
-    double gpu_ms = 0.0;   // between timestamps around the dispatch
-    double wall_ms = 0.0;  // submit to fence, on the host
+    double gpu_ms = 0.0;     // between timestamps around the dispatch
+    double wall_ms = 0.0;    // submit to fence, on the host
+    double record_ms = 0.0;  // CPU time of Tracer::record (tile culling, commands), before the submit
 };
 
 // Renders offscreen into images it owns and reads them back into a Frame.

@@ -86,6 +86,7 @@ Result<Frame> OffscreenRenderer::render(const GpuAdf& adf, const TraceCamera& ca
     }
 
     Status recorded = success();
+    double record_ms = 0.0;
     const auto start = std::chrono::steady_clock::now();
     Status submitted = r.context->submit_and_wait([&](VkCommandBuffer cmd) {
         // Every pixel is rewritten, so earlier contents are discarded; the source stages
@@ -98,7 +99,9 @@ Result<Frame> OffscreenRenderer::render(const GpuAdf& adf, const TraceCamera& ca
             vkCmdResetQueryPool(cmd, r.queries, 0, 2);
             vkCmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, r.queries, 0);
         }
+        const auto record_start = std::chrono::steady_clock::now();
         recorded = r.tracer->record(cmd, r.binding, adf, camera, options, model);
+        record_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - record_start).count();
         if (r.queries) vkCmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_BOTTOM_OF_PIPE_BIT, r.queries, 1);
     });
     const auto end = std::chrono::steady_clock::now();
@@ -107,6 +110,7 @@ Result<Frame> OffscreenRenderer::render(const GpuAdf& adf, const TraceCamera& ca
 
     if (timing) {
         timing->wall_ms = std::chrono::duration<double, std::milli>(end - start).count();
+        timing->record_ms = record_ms;
         timing->gpu_ms = timing->wall_ms;
         if (r.queries) {
             std::uint64_t stamps[2] = {};
