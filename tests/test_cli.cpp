@@ -19,8 +19,9 @@ struct CliRun {
     std::string output;  // stdout and stderr
 };
 
-CliRun run_vkadf(const std::string& arguments) {
-    const std::string command = std::string(VKADF_CLI) + " " + arguments + " 2>&1";
+// `streams`: which outputs are captured ("2>&1": both; "2>/dev/null": stdout alone).
+CliRun run_vkadf(const std::string& arguments, const std::string& streams = "2>&1") {
+    const std::string command = std::string(VKADF_CLI) + " " + arguments + " " + streams;
     FILE* pipe = popen(command.c_str(), "r");
     std::string output;
     char buffer[4096];
@@ -54,6 +55,33 @@ TEST(Cli, EveryCommandHasHelp) {
     EXPECT_EQ(run_vkadf("--help").status, 0);
     EXPECT_NE(run_vkadf("--version").output.find("vkadf "), std::string::npos);
     EXPECT_NE(run_vkadf("frobnicate").status, 0);
+}
+
+// A command line of the wrong shape prints its usage to stderr, after a line that says what is
+// wrong, and exits with 2 (a stray value after a flag, say, is not silently ignored).
+TEST(Cli, WrongShapedCommandLinesSayWhatIsWrong) {
+    const std::string mesh = vkadf::test::sample_mesh();
+    struct Case {
+        std::string args, expect;
+    };
+    const std::vector<Case> cases = {
+        {"build " + mesh + " -o x.adf --json stats.json", "vkadf build: unexpected argument 'stats.json'"},
+        {"build " + mesh, "vkadf build: missing -o OUT.adf"},
+        {"render -o x.png", "vkadf render: missing one input"},
+        {"info", "vkadf info: missing one .adf file"},
+        {"query x.adf", "vkadf query: missing --points"},
+        {"compare a.exr b.exr", "vkadf compare: missing --diag D or --diag-of FILE"},
+        {"compare a.exr --diag 1", "vkadf compare: missing two depth EXRs"},
+        {"bench", "vkadf bench: missing an input"},
+    };
+    for (const Case& c : cases) {
+        const CliRun r = run_vkadf(c.args);
+        EXPECT_EQ(r.status, 2) << c.args;
+        EXPECT_EQ(r.output.rfind(c.expect, 0), 0u) << c.args << "\n" << r.output;
+        EXPECT_NE(r.output.find("usage: vkadf"), std::string::npos) << c.args;
+        const CliRun quiet = run_vkadf(c.args, "2>/dev/null");
+        EXPECT_EQ(quiet.output, "") << c.args << ": the usage goes to stderr";
+    }
 }
 
 TEST(Cli, AbsurdParametersAreRefusedClearlyAndWriteNothing) {

@@ -34,6 +34,32 @@ Result<Args> parse_args(int argc, char** argv, int first, const OptionSpec& spec
     return args;
 }
 
+std::string usage_problem(const Args& args, std::size_t min_positional, std::size_t max_positional,
+                          const std::string& what, const std::vector<std::string>& required) {
+    if (args.positional.size() < min_positional) return "missing " + what;
+    if (args.positional.size() > max_positional)
+        return "unexpected argument '" + args.positional[max_positional] + "': expected " + what + " and options";
+    for (const std::string& entry : required) {
+        const std::size_t equals = entry.find('=');
+        const std::string names = entry.substr(0, equals);
+        bool given = false;
+        for (std::size_t begin = 0; begin <= names.size();) {
+            std::size_t end = names.find('|', begin);
+            if (end == std::string::npos) end = names.size();
+            given = given || args.has(names.substr(begin, end - begin));
+            begin = end + 1;
+        }
+        if (!given) return "missing " + entry.substr(equals + 1);
+    }
+    return "";
+}
+
+std::FILE* usage_stream(const Args& args, const std::string& command, const std::string& problem) {
+    if (args.has("--help")) return stdout;
+    std::fprintf(stderr, "vkadf %s: %s\n\n", command.c_str(), problem.c_str());
+    return stderr;
+}
+
 Result<int> parse_int(const std::string& text, const std::string& what, int lo, int hi) {
     char* end = nullptr;
     errno = 0;

@@ -2,6 +2,7 @@
 // JSON output. Each command lives in its own cmd_*.cpp.
 #pragma once
 
+#include <cstdio>
 #include <map>
 #include <memory>
 #include <set>
@@ -37,6 +38,16 @@ struct OptionSpec {
 
 // Parses argv[first..]; "-h"/"--help" become the flag "--help".
 Result<Args> parse_args(int argc, char** argv, int first, const OptionSpec& spec, const std::string& command);
+
+// What is wrong with a command line's shape, or "" when nothing is: too few or too many
+// positional arguments (`what` names them, e.g. "a mesh (MESH.glb)"), or a required option
+// missing. Each required entry is "NAME|OTHER_NAME=what to write" (any one of the names will
+// do), e.g. "-o=-o OUT.adf".
+std::string usage_problem(const Args& args, std::size_t min_positional, std::size_t max_positional,
+                          const std::string& what, const std::vector<std::string>& required = {});
+// Where the usage text goes: stdout for --help; otherwise stderr, after a line that says what
+// is wrong ("vkadf build: missing -o OUT.adf"). The command then returns 0 or 2.
+std::FILE* usage_stream(const Args& args, const std::string& command, const std::string& problem);
 
 Result<int> parse_int(const std::string& text, const std::string& what, int lo, int hi);
 Result<double> parse_double(const std::string& text, const std::string& what);

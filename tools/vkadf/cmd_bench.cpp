@@ -32,8 +32,10 @@ int cmd_bench(int argc, char** argv) {
     auto parsed = parse_args(argc, argv, 2, spec, "bench");
     if (!parsed) return fail(parsed.message());
     const Args& args = parsed.value();
-    if (args.has("--help") || args.positional.empty()) {
-        std::printf("usage: vkadf bench IN.adf|MESH.glb [IN2.adf ...] [options]\n\n"
+    const std::string problem = usage_problem(args, 1, std::size_t(-1), "an input (IN.adf or MESH.glb)");
+    if (args.has("--help") || !problem.empty()) {
+        std::FILE* out = usage_stream(args, "bench", problem);
+        std::fprintf(out, "usage: vkadf bench IN.adf|MESH.glb [IN2.adf ...] [options]\n\n"
                     "Renders offscreen and reports, per reconstruction, the median and p95 frame time from\n"
                     "GPU timestamps and from the wall clock, Mrays/s, sphere-tracing steps and cells per ray,\n"
                     "and the ratio to the first mode, all from one run. A mesh is built once per mode; .adf\n"

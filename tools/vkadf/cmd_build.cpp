@@ -11,8 +11,10 @@ int cmd_build(int argc, char** argv) {
     add_build_options(spec);
     auto args = parse_args(argc, argv, 2, spec, "build");
     if (!args) return fail(args.message());
-    if (args->has("--help") || args->positional.size() != 1 || !args->values.count("-o")) {
-        std::printf("usage: vkadf build MESH.glb -o OUT.adf [options]\n\n"
+    const std::string problem = usage_problem(*args, 1, 1, "one mesh (MESH.glb)", {"-o=-o OUT.adf"});
+    if (args->has("--help") || !problem.empty()) {
+        std::FILE* out = usage_stream(*args, "build", problem);
+        std::fprintf(out, "usage: vkadf build MESH.glb -o OUT.adf [options]\n\n"
                     "Builds an adaptively sampled distance field of a glTF 2.0 mesh (.glb or .gltf).\n"
                     "Progress goes to stderr; statistics to stdout (one JSON object with --json).\n\n"
                     "options:\n%s"

@@ -32,8 +32,10 @@ int cmd_compare(int argc, char** argv) {
     spec.flags = {"--json"};
     auto args = parse_args(argc, argv, 2, spec, "compare");
     if (!args) return fail(args.message());
-    if (args->has("--help") || args->positional.size() != 2 || (!args->values.count("--diag") && !args->values.count("--diag-of"))) {
-        std::printf("usage: vkadf compare A.depth.exr B.depth.exr --diag D|--diag-of IN.adf|MESH.glb\n"
+    const std::string problem = usage_problem(*args, 2, 2, "two depth EXRs (A and B)", {"--diag|--diag-of=--diag D or --diag-of FILE"});
+    if (args->has("--help") || !problem.empty()) {
+        std::FILE* out = usage_stream(*args, "compare", problem);
+        std::fprintf(out, "usage: vkadf compare A.depth.exr B.depth.exr --diag D|--diag-of IN.adf|MESH.glb\n"
                     "                     [--normal-a A.exr --normal-b B.exr]\n"
                     "                     [--json] [--heatmap ERR.png [--heatmap-scale S]]\n\n"
                     "Compares render A with reference B (bench/CONVENTIONS.md): hit/miss disagreement,\n"

@@ -9,8 +9,10 @@ int cmd_info(int argc, char** argv) {
     spec.flags = {"--json"};
     auto args = parse_args(argc, argv, 2, spec, "info");
     if (!args) return fail(args.message());
-    if (args->has("--help") || args->positional.size() != 1) {
-        std::printf("usage: vkadf info IN.adf [--json]\n\nPrints what an .adf file holds (validated on load).\n");
+    const std::string problem = usage_problem(*args, 1, 1, "one .adf file");
+    if (args->has("--help") || !problem.empty()) {
+        std::FILE* out = usage_stream(*args, "info", problem);
+        std::fprintf(out, "usage: vkadf info IN.adf [--json]\n\nPrints what an .adf file holds (validated on load).\n");
         return args->has("--help") ? 0 : 2;
     }
     auto adf = load_adf(args->positional[0]);

@@ -64,8 +64,10 @@ int cmd_query(int argc, char** argv) {
     spec.flags = {"--json"};
     auto args = parse_args(argc, argv, 2, spec, "query");
     if (!args) return fail(args.message());
-    if (args->has("--help") || args->positional.size() != 1 || !args->values.count("--points")) {
-        std::printf("usage: vkadf query IN.adf --points P.samples.bin [--json] [--out D.bin]\n\n"
+    const std::string problem = usage_problem(*args, 1, 1, "one .adf file", {"--points=--points P.samples.bin"});
+    if (args->has("--help") || !problem.empty()) {
+        std::FILE* out = usage_stream(*args, "query", problem);
+        std::fprintf(out, "usage: vkadf query IN.adf --points P.samples.bin [--json] [--out D.bin]\n\n"
                     "Evaluates the ADF (C++ reference reconstruction) at the points of a samples file\n"
                     "(uint64 count, then x, y, z, d float32; bench/CONVENTIONS.md) and prints the error\n"
                     "against the file's exact distances: max, RMS, 99th percentile, over all points and\n"

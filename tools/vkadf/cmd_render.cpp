@@ -38,8 +38,10 @@ int cmd_render(int argc, char** argv) {
     auto parsed = parse_args(argc, argv, 2, spec, "render");
     if (!parsed) return fail(parsed.message());
     const Args& args = parsed.value();
-    if (args.has("--help") || args.positional.size() != 1 || !args.values.count("-o")) {
-        std::printf("usage: vkadf render IN.adf|MESH.glb -o OUT.png [options]\n\n"
+    const std::string problem = usage_problem(args, 1, 1, "one input (IN.adf or MESH.glb)", {"-o=-o OUT.png"});
+    if (args.has("--help") || !problem.empty()) {
+        std::FILE* out = usage_stream(args, "render", problem);
+        std::fprintf(out, "usage: vkadf render IN.adf|MESH.glb -o OUT.png [options]\n\n"
                     "Sphere-traces an ADF with the Vulkan compute tracer (a mesh is built first), or with\n"
                     "--exact ray-casts the mesh itself: the reference every ADF image is judged against.\n"
                     "Rays, depth and normals follow bench/CONVENTIONS.md.\n\n"
