@@ -72,7 +72,8 @@ VKADF_CONST KIND_INTERNAL_BITS = 0xAAAAu;  // the high bit of every child's kind
 
 struct AdfHeader {
     uvec4 tree;  // x: kind of the root, y: number of internal nodes, z: max level, w: mode
-    uvec4 hash;  // x: bucket count, y: slot count, z: gradient format (GRADIENTS_*), w: 0
+    uvec4 hash;  // x: bucket count, y: slot count, z: gradient format (GRADIENTS_*),
+                 // w: the build's max error (relative to the root side) as float bits
 };
 
 // Shaders read the node buffer as a texel buffer of uvec2 (R32G32_UINT): the header is texels

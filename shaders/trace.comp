@@ -87,6 +87,7 @@ Hit trace(vec3 o, vec3 d) {
     const float step_scale = params.forward.w;
     const uint max_steps = params.size.z & 0xFFFFu;
     const float nudge = 1e-6;  // past a cell face, so the next lookup lands in the next cell
+    const float secant_band = uintBitsToFloat(header_hash().w);  // the build's max error
     float t_prev = t, f_prev = 1.0, f_hit = 0.0;
     Cell cell;
 
@@ -116,9 +117,16 @@ Hit trace(vec3 o, vec3 d) {
                 f_hit = f;
                 break;
             }
+            // Within the ADF's error bound of the surface, where grazing rays creep in by
+            // tiny sphere steps, a secant step from the last two samples goes to the root of
+            // the field's local line at once. It is at most twice the sphere step, so what it
+            // leaves unchecked is shorter than that bound: a sheet it could skip is thinner
+            // than the error the build allowed.
+            float step = f * step_scale;
+            if (f < secant_band && f < f_prev) step = clamp(f * (t - t_prev) / (f_prev - f), step, 2.0 * step);
             t_prev = t;
             f_prev = f;
-            t += f * step_scale;
+            t += step;
             if (t >= t_exit) break;
         }
         if (h.hit) break;

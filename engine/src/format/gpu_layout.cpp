@@ -270,7 +270,8 @@ Result<GpuLayout> encode_gpu_layout(const Adf& adf) {
     if (!found) return Error{"cannot put the ADF on the GPU: no perfect hash of its corners was found"};
 
     gpu.header.tree = glm::uvec4(kind_of(adf.nodes[0]), internal, adf.max_level, std::uint32_t(adf.mode));
-    gpu.header.hash = glm::uvec4(bucket_count, slot_count, std::uint32_t(adf.gradients), 0u);
+    gpu.header.hash = glm::uvec4(bucket_count, slot_count, std::uint32_t(adf.gradients),
+                                 glm::floatBitsToUint(float(adf.max_error)));
     gpu.buckets.assign((bucket_count + 1) / 2, 0u);
     for (std::uint32_t b = 0; b < bucket_count; ++b) gpu.buckets[b / 2] |= seeds[b] << (16 * (b & 1u));
 
@@ -352,6 +353,8 @@ Status validate(const GpuLayout& gpu) {
         return fail("node count does not match the root");
     if (tree.w >= L::MODE_COUNT) return fail("unknown mode");
     if (hash.z > L::GRADIENTS_FP16) return fail("unknown gradient format");
+    if (const float max_error = glm::uintBitsToFloat(hash.w); !(std::isfinite(max_error) && max_error > 0.0f))
+        return fail("max error not a positive number");
     for (std::size_t i = 0; i < gpu.nodes.size(); ++i) {
         const glm::uvec2 node = gpu.nodes[i];
         if (node.x > 0xFFFFu) return fail("node " + std::to_string(i) + " has unknown child kinds");
