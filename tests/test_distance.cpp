@@ -1,6 +1,7 @@
 // The distance oracle and the exact ray caster: agreement with the exact reference distances of
 // the shared meshes, signs, gradients, the fast winding number against the brute-force sum, and
 // hand-made cases with known answers.
+#include <bit>
 #include <chrono>
 #include <cmath>
 #include <cstdint>
@@ -325,6 +326,58 @@ TEST(Distance, CoarseWindingNumberStaysWithinTheSignMargin) {
         // point on a double-covered or open part, where either sign is a distance of ~0);
         // the coarse pass must add no disagreement of its own.
         EXPECT_LE(disagree, accurate_disagree);
+    }
+}
+
+TEST(Distance, BatchedWindingNumberMatchesOneByOneBitForBit) {
+    // evaluate_many() and inside_many() walk the tree once for a batch of points; each point
+    // must still get the bits of operator() and inside(), and query_many() those of query().
+    // Points: compact clusters (as the builder's Morton-ordered runs, which share most nodes),
+    // scattered ones (which share few), points just off the surface (where the accurate pass
+    // runs) and mesh vertices (in the plane of their triangles: leaf_sum's det-0 case).
+    if (!test::has_shared()) GTEST_SKIP() << "no shared data";
+    for (const char* name : {"2CylinderEngine", "teapot"}) {
+        SCOPED_TRACE(name);
+        auto oracle = make_oracle(name, SignMethod::winding_number);
+        ASSERT_TRUE(oracle);
+        const Mesh& mesh = oracle->mesh();
+        const WindingNumber winding(mesh);
+        std::mt19937 rng(17);
+        std::uniform_real_distribution<double> u(0.0, 1.0);
+        std::uniform_int_distribution<std::size_t> pick_vertex(0, mesh.positions.size() - 1);
+        const glm::dvec3 lo(mesh.bbox_min), extent = glm::dvec3(mesh.bbox_max) - lo;
+        const double size = glm::length(extent);
+        std::vector<glm::dvec3> points;
+        for (int cluster = 0; cluster < 40; ++cluster) {
+            const glm::dvec3 centre = glm::dvec3(mesh.positions[pick_vertex(rng)]);
+            const double side = size * std::pow(10.0, -1.0 - 3.0 * u(rng));
+            for (int i = 0; i < 70; ++i) points.push_back(centre + (glm::dvec3(u(rng), u(rng), u(rng)) - 0.5) * side);
+        }
+        for (int i = 0; i < 500; ++i) points.push_back(lo + glm::dvec3(u(rng), u(rng), u(rng)) * extent);
+        for (int i = 0; i < 300; ++i) points.push_back(glm::dvec3(mesh.positions[pick_vertex(rng)]));
+
+        std::vector<double> w(points.size());
+        std::vector<std::uint8_t> inside(points.size());
+        winding.evaluate_many(points, w);
+        winding.inside_many(points, inside);
+        std::size_t unsure = 0;
+        for (std::size_t i = 0; i < points.size(); ++i) {
+            ASSERT_EQ(std::bit_cast<std::uint64_t>(w[i]), std::bit_cast<std::uint64_t>(winding(points[i])))
+                << "point " << i << ": " << w[i] << " against " << winding(points[i]);
+            ASSERT_EQ(bool(inside[i]), winding.inside(points[i])) << "point " << i;
+            unsure += std::abs(winding(points[i]) - 0.5) < 0.45;
+        }
+        EXPECT_GT(unsure, 50u);  // the accurate pass ran for some
+
+        std::vector<DistanceSample> many(points.size());
+        oracle->query_many(points, many);
+        for (std::size_t i = 0; i < points.size(); ++i) {
+            const DistanceSample one = oracle->query(points[i]);
+            ASSERT_EQ(std::bit_cast<std::uint64_t>(many[i].distance), std::bit_cast<std::uint64_t>(one.distance)) << i;
+            for (int k = 0; k < 3; ++k)
+                ASSERT_EQ(std::bit_cast<std::uint64_t>(many[i].gradient[k]), std::bit_cast<std::uint64_t>(one.gradient[k]))
+                    << i;
+        }
     }
 }
 

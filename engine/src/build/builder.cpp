@@ -297,7 +297,8 @@ private:
             if (index[i] == KeyTable::kNone) missing.push_back(to_morton(keys[i]));
         // In Morton (Z) order: the parallel loop hands out runs of consecutive points, and a
         // run that is a compact 3D block, not a stretch of a z slice, walks the same parts of
-        // the winding-number tree and of Embree's BVH point after point, so they stay in cache.
+        // the winding-number tree (which the oracle walks once for a batch of such points:
+        // WindingNumber::inside_many) and of Embree's BVH point after point, so they stay in cache.
         // Each query depends on its point alone, so the order changes no result.
         parallel_sort(missing);
         missing.erase(std::unique(missing.begin(), missing.end()), missing.end());

@@ -1,10 +1,12 @@
 // The exact signed distance: Embree finds the closest triangle (rtcPointQuery, whose callback
 // computes the exact closest point in double), the sign comes from pseudonormals on closed
 // meshes and from the generalized winding number otherwise.
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <memory>
 #include <optional>
+#include <vector>
 
 #include "distance/closest_point.h"
 #include "distance/embree_scene.h"
@@ -38,43 +40,20 @@ public:
     }
 
     DistanceSample query(const glm::dvec3& p) const override {
-        Closest state{this, p};
-        RTCPointQuery query;
-        query.x = static_cast<float>(p.x);
-        query.y = static_cast<float>(p.y);
-        query.z = static_cast<float>(p.z);
-        query.time = 0.0f;
-        query.radius = std::numeric_limits<float>::infinity();
-        RTCPointQueryContext context;
-        rtcInitPointQueryContext(&context);
-        rtcPointQuery(scene_.scene(), &query, &context, &EmbreeOracle::visit, &state);
-
-        DistanceSample out;
-        out.closest = state.best.point;
-        const double distance = std::sqrt(state.best.distance2);
-        const glm::dvec3 away = p - state.best.point;
-        double sign = 1.0;
-        glm::dvec3 normal(0.0);  // outward direction used when p lies on the surface
-        if (pseudonormals_) {
-            normal = pseudonormals_->normal(state.triangle, state.best.feature, state.best.index);
-            sign = glm::dot(away, normal) < 0.0 ? -1.0 : 1.0;
-        } else if (winding_) {
-            sign = winding_->inside(p) ? -1.0 : 1.0;
-        }
-        out.distance = sign * distance;
-        if (distance > 0.0) {
-            out.gradient = (sign / distance) * away;
-        } else {
-            if (!pseudonormals_) normal = face_normal(state.triangle);
-            out.gradient = normal;
-        }
-        return out;
+        return finish(p, closest(p), winding_ && winding_->inside(p));
     }
 
     void query_many(std::span<const glm::dvec3> points, std::span<DistanceSample> out) const override {
         const std::size_t count = std::min(points.size(), out.size());
-        parallel_for(count, 256, [&](std::size_t begin, std::size_t end) {
-            for (std::size_t i = begin; i < end; ++i) out[i] = query(points[i]);
+        // The signs a chunk at a time, in batches of nearby points (WindingNumber::inside_many).
+        // Chunks of 2048, not 256: the coarse pass leaves ~4% of the builder's points unsure,
+        // and inside_many runs the accurate pass for them in batches of their own, which a
+        // chunk of 256 would leave at ~10 points (5% of the engine's level-9 build CPU time).
+        parallel_for(count, 2048, [&](std::size_t begin, std::size_t end) {
+            std::vector<std::uint8_t> inside(end - begin);
+            if (winding_) winding_->inside_many(points.subspan(begin, end - begin), inside);
+            for (std::size_t i = begin; i < end; ++i)
+                out[i] = finish(points[i], closest(points[i]), inside[i - begin]);
         });
     }
 
@@ -88,6 +67,44 @@ private:
         TrianglePoint best{glm::dvec3(0.0), std::numeric_limits<double>::infinity(), Feature::face, 0};
         std::uint32_t triangle = 0;
     };
+
+    Closest closest(const glm::dvec3& p) const {
+        Closest state{this, p};
+        RTCPointQuery query;
+        query.x = static_cast<float>(p.x);
+        query.y = static_cast<float>(p.y);
+        query.z = static_cast<float>(p.z);
+        query.time = 0.0f;
+        query.radius = std::numeric_limits<float>::infinity();
+        RTCPointQueryContext context;
+        rtcInitPointQueryContext(&context);
+        rtcPointQuery(scene_.scene(), &query, &context, &EmbreeOracle::visit, &state);
+        return state;
+    }
+
+    // winding_inside: the winding number's sign at p, where that is the sign method.
+    DistanceSample finish(const glm::dvec3& p, const Closest& state, bool winding_inside) const {
+        DistanceSample out;
+        out.closest = state.best.point;
+        const double distance = std::sqrt(state.best.distance2);
+        const glm::dvec3 away = p - state.best.point;
+        double sign = 1.0;
+        glm::dvec3 normal(0.0);  // outward direction used when p lies on the surface
+        if (pseudonormals_) {
+            normal = pseudonormals_->normal(state.triangle, state.best.feature, state.best.index);
+            sign = glm::dot(away, normal) < 0.0 ? -1.0 : 1.0;
+        } else if (winding_) {
+            sign = winding_inside ? -1.0 : 1.0;
+        }
+        out.distance = sign * distance;
+        if (distance > 0.0) {
+            out.gradient = (sign / distance) * away;
+        } else {
+            if (!pseudonormals_) normal = face_normal(state.triangle);
+            out.gradient = normal;
+        }
+        return out;
+    }
 
     // Called by Embree for every triangle whose bounds meet the query sphere.
     static bool visit(RTCPointQueryFunctionArguments* args) {

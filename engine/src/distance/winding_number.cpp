@@ -1,6 +1,7 @@
 #include "distance/winding_number.h"
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <numbers>
 
@@ -8,6 +9,13 @@ namespace vkadf {
 namespace {
 
 constexpr double inv_4pi = 1.0 / (4.0 * std::numbers::pi);
+
+// How far from 1/2 the coarse value must be to be trusted. Its error against the exact sum
+// is largest just off the surface, 0.28 at worst on the shared meshes
+// (Distance.CoarseWindingNumberStaysWithinTheSignMargin holds it under 0.3), so only
+// values below 0.1 or above 0.9 decide alone: most points, since w is near 0 or 1 away
+// from the surface.
+constexpr double kCoarseMargin = 0.4;
 
 double longest_edge(const glm::dvec3& a, const glm::dvec3& b, const glm::dvec3& c) {
     return std::max({glm::length(b - a), glm::length(c - b), glm::length(a - c)});
@@ -189,15 +197,69 @@ std::uint32_t WindingNumber::build(std::vector<std::uint32_t>& order, std::uint3
 double WindingNumber::operator()(const glm::dvec3& q) const { return evaluate(q, beta2_); }
 
 bool WindingNumber::inside(const glm::dvec3& q) const {
-    // How far from 1/2 the coarse value must be to be trusted. Its error against the exact sum
-    // is largest just off the surface, 0.28 at worst on the shared meshes
-    // (Distance.CoarseWindingNumberStaysWithinTheSignMargin holds it under 0.3), so only
-    // values below 0.1 or above 0.9 decide alone: most points, since w is near 0 or 1 away
-    // from the surface.
-    constexpr double kCoarseMargin = 0.4;
     const double coarse = evaluate(q, 1.0);
     if (std::abs(coarse - 0.5) > kCoarseMargin) return coarse > 0.5;
     return evaluate(q, beta2_) >= 0.5;
+}
+
+void WindingNumber::evaluate_many(std::span<const glm::dvec3> q, std::span<double> w) const {
+    const std::size_t count = std::min(q.size(), w.size());
+    for (std::size_t first = 0; first < count; first += kBatch) {
+        const std::size_t n = std::min(kBatch, count - first);
+        std::fill_n(&w[first], n, 0.0);
+        evaluate_batch(&q[first], ~std::uint64_t(0) >> (64 - n), beta2_, &w[first]);
+    }
+}
+
+void WindingNumber::inside_many(std::span<const glm::dvec3> q, std::span<std::uint8_t> inside) const {
+    // The points the coarse pass leaves unsure (4% of the builder's) are gathered into
+    // batches of their own, not run a few at a time in each batch of the coarse pass.
+    const std::size_t count = std::min(q.size(), inside.size());
+    glm::dvec3 unsure[kBatch];
+    std::size_t unsure_at[kBatch];
+    std::size_t unsure_count = 0;
+    auto accurate_pass = [&] {
+        double accurate[kBatch] = {};
+        evaluate_batch(unsure, ~std::uint64_t(0) >> (64 - unsure_count), beta2_, accurate);
+        for (std::size_t j = 0; j < unsure_count; ++j) inside[unsure_at[j]] = accurate[j] >= 0.5;
+        unsure_count = 0;
+    };
+    for (std::size_t first = 0; first < count; first += kBatch) {
+        const std::size_t n = std::min(kBatch, count - first);
+        double coarse[kBatch] = {};
+        evaluate_batch(&q[first], ~std::uint64_t(0) >> (64 - n), 1.0, coarse);
+        for (std::size_t i = 0; i < n; ++i) {
+            if (std::abs(coarse[i] - 0.5) > kCoarseMargin) {
+                inside[first + i] = coarse[i] > 0.5;
+                continue;
+            }
+            unsure[unsure_count] = q[first + i];
+            unsure_at[unsure_count++] = first + i;
+            if (unsure_count == kBatch) accurate_pass();
+        }
+    }
+    if (unsure_count > 0) accurate_pass();
+}
+
+inline double WindingNumber::far_field(const Expansion& e, const glm::dvec3& r, double r2) {
+    // Taylor expansion of (x - q)/|x - q|^3 about the centre, r = centre - q, integrated
+    // against the normals (Barill et al. 2018, eq. 18, to their order 2):
+    //   r.N/|r|^3 + (tr M - 3 r.M.r/|r|^2)/|r|^3 + (15 c:rrr/|r|^4 - 3 u.r/|r|^2)/(2|r|^3).
+    const double inv_r2 = 1.0 / r2;
+    const double inv_r3 = inv_r2 / std::sqrt(r2);
+    const double rr[6] = {r.x * r.x, r.y * r.y, r.z * r.z, r.x * r.y, r.x * r.z, r.y * r.z};
+    double rmr = 0.0, c0 = 0.0, c1 = 0.0, c2 = 0.0;
+    for (int k = 0; k < 6; ++k) {
+        rmr += e.m[k] * rr[k];
+        c0 += e.c[0][k] * rr[k];
+        c1 += e.c[1][k] * rr[k];
+        c2 += e.c[2][k] * rr[k];
+    }
+    const double crrr = c0 * r.x + c1 * r.y + c2 * r.z;
+    const double order1 = glm::dot(r, e.normal);
+    const double order2 = e.trace - 3.0 * rmr * inv_r2;
+    const double order3 = 0.5 * (15.0 * crrr * inv_r2 - 3.0 * glm::dot(e.u, r)) * inv_r2;
+    return (order1 + order2 + order3) * inv_r3 * inv_4pi;
 }
 
 double WindingNumber::evaluate(const glm::dvec3& q, double beta2) const {
@@ -212,25 +274,7 @@ double WindingNumber::evaluate(const glm::dvec3& q, double beta2) const {
         const glm::dvec3 r = node.center - q;
         const double r2 = glm::dot(r, r);
         if (r2 > beta2 * node.radius2) {
-            // Far field: Taylor expansion of (x - q)/|x - q|^3 about the centre, r = centre - q,
-            // integrated against the normals (Barill et al. 2018, eq. 18, to their order 2):
-            //   r.N/|r|^3 + (tr M - 3 r.M.r/|r|^2)/|r|^3 + (15 c:rrr/|r|^4 - 3 u.r/|r|^2)/(2|r|^3).
-            const Expansion& e = expansions_[index];
-            const double inv_r2 = 1.0 / r2;
-            const double inv_r3 = inv_r2 / std::sqrt(r2);
-            const double rr[6] = {r.x * r.x, r.y * r.y, r.z * r.z, r.x * r.y, r.x * r.z, r.y * r.z};
-            double rmr = 0.0, c0 = 0.0, c1 = 0.0, c2 = 0.0;
-            for (int k = 0; k < 6; ++k) {
-                rmr += e.m[k] * rr[k];
-                c0 += e.c[0][k] * rr[k];
-                c1 += e.c[1][k] * rr[k];
-                c2 += e.c[2][k] * rr[k];
-            }
-            const double crrr = c0 * r.x + c1 * r.y + c2 * r.z;
-            const double order1 = glm::dot(r, e.normal);
-            const double order2 = e.trace - 3.0 * rmr * inv_r2;
-            const double order3 = 0.5 * (15.0 * crrr * inv_r2 - 3.0 * glm::dot(e.u, r)) * inv_r2;
-            w += (order1 + order2 + order3) * inv_r3 * inv_4pi;
+            w += far_field(expansions_[index], r, r2);
         } else if (node.count > 0) {
             w += leaf_sum(q, leaves_[node.first], node.count);
         } else {
@@ -250,6 +294,80 @@ double WindingNumber::evaluate(const glm::dvec3& q, double beta2) const {
     return w;
 }
 
+void WindingNumber::evaluate_batch(const glm::dvec3* q, std::uint64_t points, double beta2, double* out) const {
+    // evaluate()'s walk, with the set of points that opened each node: a node is visited once
+    // for all of them, in the order in which each point alone would visit it.
+    static_assert(kBatch <= 64, "a batch is a 64-bit mask");
+    if (nodes_.empty() || !points) return;
+    struct Entry {
+        std::uint32_t node;
+        std::uint64_t points;
+    };
+    Entry stack[128];
+    int top = 0;
+    stack[top++] = {0, points};
+    int index[64];
+    double rx[64], ry[64], rz[64], rr2[64], term[64];
+    while (top > 0) {
+        const Entry entry = stack[--top];
+        const Node& node = nodes_[entry.node];
+        // The points that accept the node, gathered so that the expansions of all of them
+        // run as one vectorized loop (9 of 23 active points accept a node on average on
+        // 2CylinderEngine at level 9).
+        const double limit = beta2 * node.radius2;
+        std::uint64_t open = 0;
+        int far = 0;
+        for (std::uint64_t m = entry.points; m; m &= m - 1) {
+            const int i = std::countr_zero(m);
+            const glm::dvec3 r = node.center - q[i];
+            const double r2 = glm::dot(r, r);
+            if (r2 > limit) {
+                index[far] = i;
+                rx[far] = r.x, ry[far] = r.y, rz[far] = r.z, rr2[far] = r2;
+                ++far;
+            } else {
+                open |= m & -m;
+            }
+        }
+        if (far > 0) {
+            const Expansion& e = expansions_[entry.node];
+            for (int j = 0; j < far; ++j) term[j] = far_field(e, glm::dvec3(rx[j], ry[j], rz[j]), rr2[j]);
+            for (int j = 0; j < far; ++j) out[index[j]] += term[j];
+        }
+        if (!open) continue;
+        if (node.count > 0) {
+            int n = 0;
+            for (std::uint64_t m = open; m; m &= m - 1) index[n++] = std::countr_zero(m);
+            leaf_sum_batch(q, index, n, leaves_[node.first], node.count, out);
+        } else {
+            // As in evaluate().
+            __builtin_prefetch(&nodes_[node.left]);
+            for (std::uint32_t child : {node.left, node.right}) {
+                const char* e = reinterpret_cast<const char*>(&expansions_[child]);
+                for (int line = 0; line < int(sizeof(Expansion)); line += 64) __builtin_prefetch(e + line);
+            }
+            stack[top++] = {node.left, open};
+            stack[top++] = {node.right, open};
+        }
+    }
+}
+
+inline void WindingNumber::leaf_factor(const LeafBlock& leaf, std::uint32_t k, double qx, double qy, double qz,
+                                       double& zr, double& zi, double& det) const {
+    // The same operations in the same order as triangle_winding_number.
+    const double x0 = leaf.v[0][0][k] - qx, x1 = leaf.v[0][1][k] - qy, x2 = leaf.v[0][2][k] - qz;
+    const double y0 = leaf.v[1][0][k] - qx, y1 = leaf.v[1][1][k] - qy, y2 = leaf.v[1][2][k] - qz;
+    const double z0 = leaf.v[2][0][k] - qx, z1 = leaf.v[2][1][k] - qy, z2 = leaf.v[2][2][k] - qz;
+    det = x0 * (y1 * z2 - z1 * y2) + x1 * (y2 * z0 - z2 * y0) + x2 * (y0 * z1 - z0 * y1);
+    const double lx = std::sqrt(x0 * x0 + x1 * x1 + x2 * x2);
+    const double ly = std::sqrt(y0 * y0 + y1 * y1 + y2 * y2);
+    const double lz = std::sqrt(z0 * z0 + z1 * z1 + z2 * z2);
+    const double denominator = lx * ly * lz + (x0 * y0 + x1 * y1 + x2 * y2) * lz +
+                               (y0 * z0 + y1 * z1 + y2 * z2) * lx + (z0 * x0 + z1 * x1 + z2 * x2) * ly;
+    zr = denominator * scale_;
+    zi = det * scale_;
+}
+
 double WindingNumber::leaf_sum(const glm::dvec3& q, const LeafBlock& leaf, std::uint32_t count) const {
     // The leaf's triangles summed exactly with one atan2 instead of one each (atan2 was a third
     // of the winding number's time): triangle t's solid angle is 2 arg(z_t), z_t = denominator
@@ -257,23 +375,9 @@ double WindingNumber::leaf_sum(const glm::dvec3& q, const LeafBlock& leaf, std::
     // angles is 2 arg(prod z_t), plus 2 pi for each time the principal argument wrapped past
     // pi while multiplying.
     // First the z_t of all lanes, independent of each other (the compiler vectorizes this
-    // loop: sqrt needs -fno-math-errno, set for this file, and the body no branch), with the
-    // same operations in the same order as triangle_winding_number.
+    // loop: sqrt needs -fno-math-errno, set for this file, and the body no branch).
     double zr[kLeafSize], zi[kLeafSize], dets[kLeafSize];
-    for (std::uint32_t k = 0; k < kLeafSize; ++k) {
-        const double x0 = leaf.v[0][0][k] - q.x, x1 = leaf.v[0][1][k] - q.y, x2 = leaf.v[0][2][k] - q.z;
-        const double y0 = leaf.v[1][0][k] - q.x, y1 = leaf.v[1][1][k] - q.y, y2 = leaf.v[1][2][k] - q.z;
-        const double z0 = leaf.v[2][0][k] - q.x, z1 = leaf.v[2][1][k] - q.y, z2 = leaf.v[2][2][k] - q.z;
-        const double det = x0 * (y1 * z2 - z1 * y2) + x1 * (y2 * z0 - z2 * y0) + x2 * (y0 * z1 - z0 * y1);
-        const double lx = std::sqrt(x0 * x0 + x1 * x1 + x2 * x2);
-        const double ly = std::sqrt(y0 * y0 + y1 * y1 + y2 * y2);
-        const double lz = std::sqrt(z0 * z0 + z1 * z1 + z2 * z2);
-        const double denominator = lx * ly * lz + (x0 * y0 + x1 * y1 + x2 * y2) * lz +
-                                   (y0 * z0 + y1 * z1 + y2 * z2) * lx + (z0 * x0 + z1 * x1 + z2 * x2) * ly;
-        zr[k] = denominator * scale_;
-        zi[k] = det * scale_;
-        dets[k] = det;
-    }
+    for (std::uint32_t k = 0; k < kLeafSize; ++k) leaf_factor(leaf, k, q.x, q.y, q.z, zr[k], zi[k], dets[k]);
     // Then the product. Arguments are taken in (-pi, pi] with -0 as +0 (atan2(im + 0.0)), so
     // that "upper half" means im >= 0 in both the wrap count and the final atan2.
     double re = 1.0, im = 0.0;
@@ -289,6 +393,33 @@ double WindingNumber::leaf_sum(const glm::dvec3& q, const LeafBlock& leaf, std::
         im = pi;
     }
     return std::atan2(im + 0.0, re) * (2.0 * inv_4pi) + turns;
+}
+
+void WindingNumber::leaf_sum_batch(const glm::dvec3* q, const int* index, int n, const LeafBlock& leaf,
+                                   std::uint32_t count, double* out) const {
+    // leaf_sum() for n points, each loop across the points, so that all of them vectorize (one
+    // point's product is a chain of dependent multiplications). A point in the plane of one of
+    // the triangles (det 0, rare) has a factor that leaf_sum skips: it goes through leaf_sum.
+    double qx[64], qy[64], qz[64];
+    for (int j = 0; j < n; ++j) qx[j] = q[index[j]].x, qy[j] = q[index[j]].y, qz[j] = q[index[j]].z;
+    double zr[kLeafSize][64], zi[kLeafSize][64], det[kLeafSize][64];
+    for (std::uint32_t k = 0; k < count; ++k)
+        for (int j = 0; j < n; ++j) leaf_factor(leaf, k, qx[j], qy[j], qz[j], zr[k][j], zi[k][j], det[k][j]);
+    double re[64], im[64], turns[64], flat[64];
+    for (int j = 0; j < n; ++j) re[j] = 1.0, im[j] = 0.0, turns[j] = 0.0, flat[j] = 0.0;
+    for (std::uint32_t k = 0; k < count; ++k)
+        for (int j = 0; j < n; ++j) {
+            const double r = re[j], i = im[j], a = zr[k][j], b = zi[k][j];
+            const double pr = r * a - i * b, pi = r * b + i * a;
+            // As in leaf_sum; written as selects of constants, which the compiler vectorizes.
+            turns[j] += (i >= 0.0 && b >= 0.0 && pi < 0.0 ? 1.0 : 0.0) - (i < 0.0 && b < 0.0 && pi >= 0.0 ? 1.0 : 0.0);
+            flat[j] += det[k][j] == 0.0 ? 1.0 : 0.0;
+            re[j] = pr;
+            im[j] = pi;
+        }
+    for (int j = 0; j < n; ++j)
+        out[index[j]] += flat[j] != 0.0 ? leaf_sum(q[index[j]], leaf, count)
+                                        : std::atan2(im[j] + 0.0, re[j]) * (2.0 * inv_4pi) + turns[j];
 }
 
 double WindingNumber::exact(const glm::dvec3& q) const {

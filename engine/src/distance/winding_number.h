@@ -10,6 +10,7 @@
 #pragma once
 
 #include <cstdint>
+#include <span>
 #include <vector>
 
 #include <glm/glm.hpp>
@@ -30,6 +31,14 @@ public:
     // w(q) >= 1/2, the sign the oracle needs: a coarse pass (clusters accepted at 1 radius)
     // decides where it lies clearly away from 1/2; the accurate one runs only near it.
     bool inside(const glm::dvec3& q) const;
+    // operator() and inside() of many points, kBatch at a time in one traversal of the tree:
+    // nearby points (the builder's, in Morton order) open mostly the same clusters, so the
+    // nodes and expansions are loaded once per batch, not once per point. Each point still
+    // sees its own nodes in the same order with the same arithmetic: the same bits as one by one.
+    // The engine's level-9 build: 27.9 s of CPU time with inside() per point, 21.8 s with these.
+    static constexpr std::size_t kBatch = 64;
+    void evaluate_many(std::span<const glm::dvec3> q, std::span<double> w) const;
+    void inside_many(std::span<const glm::dvec3> q, std::span<std::uint8_t> inside) const;
     double exact(const glm::dvec3& q) const;        // brute-force sum, for tests
     std::size_t triangle_count() const { return triangle_count_; }  // after splitting
 
@@ -60,8 +69,17 @@ private:
     struct LeafBlock {
         double v[3][3][kLeafSize] = {};  // [vertex a, b, c][axis][triangle]
     };
+    static double far_field(const Expansion& e, const glm::dvec3& r, double r2);
+    // z_t = zr + i zi of leaf_sum() for lane k, and det, for the point (qx, qy, qz).
+    void leaf_factor(const LeafBlock& leaf, std::uint32_t k, double qx, double qy, double qz, double& zr, double& zi,
+                     double& det) const;
     double leaf_sum(const glm::dvec3& q, const LeafBlock& leaf, std::uint32_t count) const;
+    // leaf_sum() for the points q[index[0..n)], added to out[index[j]].
+    void leaf_sum_batch(const glm::dvec3* q, const int* index, int n, const LeafBlock& leaf, std::uint32_t count,
+                        double* out) const;
     double evaluate(const glm::dvec3& q, double beta2) const;
+    // Adds w to out[i] for each of the up to 64 points q[i] whose bit is set in `points`.
+    void evaluate_batch(const glm::dvec3* q, std::uint64_t points, double beta2, double* out) const;
     std::uint32_t build(std::vector<std::uint32_t>& order, std::uint32_t first, std::uint32_t count,
                         const std::vector<Triangle>& triangles, const std::vector<glm::dvec3>& centroids);
 
