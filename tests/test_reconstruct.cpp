@@ -2,6 +2,7 @@
 // analytic derivative, and the 1/8-sphere cell (Figure 6.2) orders them as the chapter says.
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <functional>
 #include <random>
 
@@ -134,6 +135,36 @@ TEST(Reconstruct, TricubicReproducesTensorProductCubics) {
     EXPECT_LT(value, kExact);
     EXPECT_LT(gradient, 1e-4);
     EXPECT_GT(max_error(Mode::pseudo_tricubic, tensor_cubic_field(), kOrigin, kSide).first, 1e-3);
+}
+
+// The builder tests its error with reconstruct_value(); it must be the value that
+// reconstruct() gives, to the bit, so that the ADFs stay what they were with reconstruct().
+TEST(Reconstruct, ValueAloneIsTheFullReconstructionsValueBitForBit) {
+    std::mt19937 rng(11);
+    std::uniform_real_distribution<float> uniform(0.0f, 1.0f), value(-2.0f, 2.0f);
+    std::size_t compared = 0;
+    for (int cell_index = 0; cell_index < 200; ++cell_index) {
+        CellSamples cell;
+        for (int c = 0; c < 8; ++c) {
+            cell.f[c] = value(rng);
+            cell.g[c] = glm::normalize(glm::vec3(value(rng), value(rng), value(rng)) + 1e-3f);
+            cell.fxy[c] = value(rng), cell.fxz[c] = value(rng), cell.fyz[c] = value(rng), cell.fxyz[c] = value(rng);
+        }
+        const float h = std::ldexp(uniform(rng) + 0.5f, -int(cell_index % 9));
+        for (Mode mode : {Mode::trilinear, Mode::pseudo_tricubic, Mode::tricubic, Mode::trilinear_normals})
+            for (int i = 0; i < 50; ++i) {
+                // Corners, faces and edges too, where some of u, v, w are exactly 0 or 1.
+                glm::vec3 uvw(uniform(rng), uniform(rng), uniform(rng));
+                for (int axis = 0; axis < 3; ++axis)
+                    if (i % 5 == axis) uvw[axis] = float(i % 2);
+                const float full = reconstruct(mode, cell, uvw, h).value;
+                const float alone = reconstruct_value(mode, cell, uvw, h);
+                ASSERT_EQ(std::memcmp(&full, &alone, sizeof(float)), 0)
+                    << to_string(mode) << " cell " << cell_index << ": " << full << " against " << alone;
+                ++compared;
+            }
+    }
+    EXPECT_EQ(compared, 200u * 4u * 50u);
 }
 
 TEST(Reconstruct, GradientIsTheDerivativeOfTheValue) {

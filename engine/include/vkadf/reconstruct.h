@@ -27,6 +27,10 @@ struct Reconstruction {
 // uvw in [0,1]^3 (local coordinates in the cell), h the cell side.
 Reconstruction reconstruct(Mode mode, const CellSamples& cell, const glm::vec3& uvw, float h);
 
+// The value alone, bit for bit reconstruct(...).value: the same scalar operations in the same
+// order, without the partials (a third of the work; the builder's error test needs no more).
+float reconstruct_value(Mode mode, const CellSamples& cell, const glm::vec3& uvw, float h);
+
 // Loads the samples of a leaf from the stored corner values.
 CellSamples cell_samples(const Adf& adf, std::uint32_t leaf);
 

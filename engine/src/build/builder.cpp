@@ -223,7 +223,7 @@ public:
                     for (std::size_t j = 0; j < test_points_.size(); ++j) {
                         const glm::ivec3& t = test_points_[j];
                         const float distance = exact_[exact[first_test[i] + j]].distance;
-                        const float value = reconstruct(adf_.mode, samples, glm::vec3(t) * 0.25f, h).value;
+                        const float value = reconstruct_value(adf_.mode, samples, glm::vec3(t) * 0.25f, h);
                         if (!(std::fabs(value - distance) <= test_error)) {
                             split[i] = 1;
                             break;

@@ -97,6 +97,56 @@ Reconstruction reconstruct(Mode mode, const CellSamples& c, const glm::vec3& uvw
     return {F.x, glm::vec3(F.y, F.z, F.w) / h};
 }
 
+namespace {
+
+// The value components of lerp_step and hermite_step: the same expressions, lane x only.
+float lerp_value(float a, float b, float s) { return a + (b - a) * s; }
+
+float hermite_value(float p0, float p1, float m0, float m1, float s) {
+    const float s2 = s * s, s3 = s2 * s;
+    const float h00 = 2.0f * s3 - 3.0f * s2 + 1.0f, h10 = s3 - 2.0f * s2 + s;
+    const float h01 = -2.0f * s3 + 3.0f * s2, h11 = s3 - s2;
+    return h00 * p0 + h10 * m0 + h01 * p1 + h11 * m1;
+}
+
+}  // namespace
+
+float reconstruct_value(Mode mode, const CellSamples& c, const glm::vec3& uvw, float h) {
+    // reconstruct() with every dual cut down to its value: a step's value depends only on the
+    // values of its inputs (constant() inputs have value only; partials never feed a value).
+    const float u = uvw.x, v = uvw.y, w = uvw.z;
+    const bool linear = mode == Mode::trilinear || mode == Mode::trilinear_normals;
+    float F_x[2][2], Gy_x[2][2] = {}, Gz_x[2][2] = {}, Gyz_x[2][2] = {};
+    for (int k = 0; k < 2; ++k)
+        for (int j = 0; j < 2; ++j) {
+            const int a = 2 * j + 4 * k, b = a + 1;
+            if (linear) {
+                F_x[j][k] = lerp_value(c.f[a], c.f[b], u);
+                continue;
+            }
+            F_x[j][k] = hermite_value(c.f[a], c.f[b], h * c.g[a].x, h * c.g[b].x, u);
+            if (mode == Mode::pseudo_tricubic) {
+                Gy_x[j][k] = lerp_value(c.g[a].y, c.g[b].y, u);
+                Gz_x[j][k] = lerp_value(c.g[a].z, c.g[b].z, u);
+            } else {
+                Gy_x[j][k] = hermite_value(c.g[a].y, c.g[b].y, h * c.fxy[a], h * c.fxy[b], u);
+                Gz_x[j][k] = hermite_value(c.g[a].z, c.g[b].z, h * c.fxz[a], h * c.fxz[b], u);
+                Gyz_x[j][k] = hermite_value(c.fyz[a], c.fyz[b], h * c.fxyz[a], h * c.fxyz[b], u);
+            }
+        }
+    float F_y[2], Gz_y[2] = {};
+    for (int k = 0; k < 2; ++k) {
+        if (linear) {
+            F_y[k] = lerp_value(F_x[0][k], F_x[1][k], v);
+            continue;
+        }
+        F_y[k] = hermite_value(F_x[0][k], F_x[1][k], h * Gy_x[0][k], h * Gy_x[1][k], v);
+        Gz_y[k] = mode == Mode::pseudo_tricubic ? lerp_value(Gz_x[0][k], Gz_x[1][k], v)
+                                                : hermite_value(Gz_x[0][k], Gz_x[1][k], h * Gyz_x[0][k], h * Gyz_x[1][k], v);
+    }
+    return linear ? lerp_value(F_y[0], F_y[1], w) : hermite_value(F_y[0], F_y[1], h * Gz_y[0], h * Gz_y[1], w);
+}
+
 CellSamples cell_samples(const Adf& adf, std::uint32_t leaf) {
     CellSamples cell;
     const std::uint32_t n = values_per_corner(adf.mode);
