@@ -60,6 +60,23 @@ TEST(GpuLayout, TheLeaflessOctreeFindsTheSameLeafEverywhere) {
     }
 }
 
+// The header carries the max error to the tracer as a float (its secant steps stay within it):
+// any max error a valid ADF may have must encode to a layout validate() accepts, the fuzzer's
+// 3.5e-308 (0 as a float) and 1e300 (infinite) included.
+TEST(GpuLayout, AnyValidMaxErrorEncodesToAPositiveFloat) {
+    Adf adf = build_sphere(Mode::pseudo_tricubic, 4, 1e-3);
+    for (double max_error : {3.5e-308, 1e-45, 1e-3, 0.5, 1e300}) {
+        adf.max_error = max_error;
+        ASSERT_TRUE(validate(adf).ok()) << max_error;
+        auto gpu = encode_gpu_layout(adf);
+        ASSERT_TRUE(gpu.ok()) << gpu.message();
+        EXPECT_TRUE(validate(*gpu).ok()) << max_error << ": " << validate(*gpu).message();
+        const float band = glm::uintBitsToFloat(gpu->header.hash.w);
+        EXPECT_GT(band, 0.0f);
+        EXPECT_LE(band, 1.0f);
+    }
+}
+
 // Tile culling traces only what can see an occupied level-5 cell, so every point of every
 // surface leaf must lie in one.
 TEST(GpuLayout, OccupiedCellsHoldEverySurfaceLeaf) {

@@ -10,6 +10,7 @@
 
 #include <algorithm>
 #include <cstring>
+#include <limits>
 #include <numeric>
 #include <string>
 
@@ -270,8 +271,11 @@ Result<GpuLayout> encode_gpu_layout(const Adf& adf) {
     if (!found) return Error{"cannot put the ADF on the GPU: no perfect hash of its corners was found"};
 
     gpu.header.tree = glm::uvec4(kind_of(adf.nodes[0]), internal, adf.max_level, std::uint32_t(adf.mode));
+    // The max error as a float the tracer can use: a valid ADF's may lie outside float range
+    // (1e-300 would round to 0), and above the root's side it means nothing more.
+    const float max_error = float(std::clamp(adf.max_error, double(std::numeric_limits<float>::min()), 1.0));
     gpu.header.hash = glm::uvec4(bucket_count, slot_count, std::uint32_t(adf.gradients),
-                                 glm::floatBitsToUint(float(adf.max_error)));
+                                 glm::floatBitsToUint(max_error));
     gpu.buckets.assign((bucket_count + 1) / 2, 0u);
     for (std::uint32_t b = 0; b < bucket_count; ++b) gpu.buckets[b / 2] |= seeds[b] << (16 * (b & 1u));
 
