@@ -251,7 +251,10 @@ void main() {
     } else if (view == VIEW_STEPS_HEATMAP) {
         colour = heat(float(h.steps) / float(max_steps_for_heat(max_steps))) * 0.5;
     }
-    imageStore(colour_image, p, vec4(linear_to_srgb(colour), 1.0));
+    // The misses-only variant's colour is one of two constants, converted at compile time: the
+    // conversion's pow() at run time was a quarter of that variant's cost on lavapipe.
+    vec3 miss_srgb = view == VIEW_STEPS_HEATMAP ? linear_to_srgb(heat(0.0) * 0.5) : linear_to_srgb(background_colour());
+    imageStore(colour_image, p, vec4(MISSES_ONLY ? miss_srgb : linear_to_srgb(colour), 1.0));
     if ((outputs & OUTPUT_DEPTH) != 0u)
         imageStore(depth_image, p, vec4(h.hit ? h.t * params.right.w : uintBitsToFloat(0x7F800000u)));
     if ((outputs & OUTPUT_NORMAL) != 0u)

@@ -265,6 +265,15 @@ TEST(TraceApi, TileCullingChangesNoPixel) {
     everything.cull_tiles = false;
     std::size_t hits_seen = 0, work_saved = 0;
     for (std::size_t c = 0; c < cameras.size(); ++c) {
+        // The steps heat map colours misses too (the misses-only variant has that colour
+        // converted at compile time, the tracer at run time).
+        TraceOptions heat_culled = culled, heat_everything = everything;
+        heat_culled.view = heat_everything.view = View::steps_heatmap;
+        auto heat_a = scene->renderer->render(scene->gpu, cameras[c], heat_culled);
+        auto heat_b = scene->renderer->render(scene->gpu, cameras[c], heat_everything);
+        ASSERT_TRUE(heat_a.ok() && heat_b.ok()) << heat_a.message() << heat_b.message();
+        EXPECT_EQ(heat_a->colour, heat_b->colour) << "camera " << c << ", steps heat map";
+
         auto a = scene->renderer->render(scene->gpu, cameras[c], culled);
         auto b = scene->renderer->render(scene->gpu, cameras[c], everything);
         ASSERT_TRUE(a.ok() && b.ok()) << a.message() << b.message();

@@ -153,7 +153,7 @@ int cmd_bench(int argc, char** argv) {
         auto gpu = upload_adf(ctx, adf);
         if (!gpu) return fail(gpu.message());
         GpuAdf gpu_adf = gpu.value();
-        std::vector<double> gpu_ms, wall_ms, record_ms;
+        std::vector<double> gpu_ms, wall_ms, record_ms, update_ms, traced_ms, misses_ms;
         double steps_sum = 0.0, cells_sum = 0.0, steps_max = 0.0, hits = 0.0, rays = 0.0;
         const int views = sweep > 0 ? sweep : 1;
         Status status = success();
@@ -196,6 +196,9 @@ int cmd_bench(int argc, char** argv) {
                     gpu_ms.push_back(timing.gpu_ms);
                     wall_ms.push_back(timing.wall_ms);
                     record_ms.push_back(timing.record_ms);
+                    update_ms.push_back(timing.update_ms);
+                    traced_ms.push_back(timing.traced_ms);
+                    misses_ms.push_back(timing.misses_ms);
                 }
             }
             std::fprintf(stderr, "\r  %s: view %d/%d", label.c_str(), v + 1, views);
@@ -218,6 +221,10 @@ int cmd_bench(int argc, char** argv) {
         j["wall_median_ms"] = percentile(wall_ms, 0.5);
         j["wall_p95_ms"] = percentile(wall_ms, 0.95);
         j["record_median_ms"] = percentile(record_ms, 0.5);
+        // The GPU time of record()'s stages: the tile-list update, the traced tiles, the misses.
+        j["stages_median_ms"] = {{"tile_list", percentile(update_ms, 0.5)},
+                                 {"traced", percentile(traced_ms, 0.5)},
+                                 {"misses", percentile(misses_ms, 0.5)}};
         j["mrays_per_s"] = pixels / (median * 1e3);
         j["mean_steps"] = steps_sum / rays;
         j["max_steps"] = steps_max;

@@ -12,7 +12,8 @@
 //    than maxComputeWorkGroupCount[0]) write the targets (storage-image writes only) and read
 //    the ADF: the first traces the tiles whose rays can reach a part of the ADF that can hold
 //    the surface, the second writes misses to the others. Between dispatches record() inserts
-//    COMPUTE_SHADER / SHADER_WRITE memory barriers. It changes no layout.
+//    COMPUTE_SHADER / SHADER_WRITE memory barriers. It changes no layout. With
+//    TraceOptions::timestamp_pool set it also writes kTraceTimestamps timestamps there.
 //  - after: the host inserts a barrier from COMPUTE_SHADER / SHADER_WRITE to whatever reads
 //    the images next.
 #pragma once
@@ -48,7 +49,14 @@ struct TraceOptions {
     // (its occupied level-5 cells, projected); the others are written as misses at a fraction
     // of the cost. Off: one dispatch traces every tile (the same image, bit for bit).
     bool cull_tiles = true;
+    // Optional per-stage GPU timestamps, for profiling: record() writes kTraceTimestamps
+    // timestamps (vkCmdWriteTimestamp, BOTTOM_OF_PIPE) into this pool from first_timestamp
+    // on: before the tile-list update, after it, after the traced tiles, after the misses.
+    // The host resets those queries first and reads them after the submit.
+    VkQueryPool timestamp_pool = VK_NULL_HANDLE;
+    std::uint32_t first_timestamp = 0;
 };
+inline constexpr std::uint32_t kTraceTimestamps = 4;
 Status validate(const TraceOptions& options);
 
 // Storage-image views of the host's images, all width x height: colour R8G8B8A8_UNORM
@@ -126,6 +134,9 @@ struct FrameTiming {
     double gpu_ms = 0.0;     // between timestamps around the dispatch
     double wall_ms = 0.0;    // submit to fence, on the host
     double record_ms = 0.0;  // CPU time of Tracer::record (tile culling, commands), before the submit
+    // The GPU time of record()'s stages (TraceOptions::timestamp_pool), where the queue has
+    // timestamps: the tile-list update, the traced tiles, the tiles of misses.
+    double update_ms = 0.0, traced_ms = 0.0, misses_ms = 0.0;
 };
 
 // Renders offscreen into images it owns and reads them back into a Frame.

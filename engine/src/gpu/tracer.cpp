@@ -420,6 +420,12 @@ Status Tracer::record(VkCommandBuffer cmd, const TraceBinding& binding, const Gp
         if (Status s = needed ? ensure_variant(*impl_->context, impl_->pipeline, v) : success(); !s)
             return Error{"cannot create the tracer pipeline: " + s.message()};
 
+    auto stamp = [&](std::uint32_t i) {
+        if (options.timestamp_pool)
+            vkCmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_BOTTOM_OF_PIPE_BIT, options.timestamp_pool,
+                                options.first_timestamp + i);
+    };
+    stamp(0);
     // The list goes into the binding's buffer through the command buffer, so that it is
     // ordered with the frames on the queue: first after every earlier dispatch that read it
     // (an execution dependency is enough for a write after a read), then before these.
@@ -432,15 +438,20 @@ Status Tracer::record(VkCommandBuffer cmd, const TraceBinding& binding, const Gp
                           reinterpret_cast<const std::uint8_t*>(tiles.codes.data()) + offset);
     buffer_barrier(cmd, binding.tiles.buffer, VK_PIPELINE_STAGE_TRANSFER_BIT, VK_ACCESS_TRANSFER_WRITE_BIT,
                    VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_ACCESS_SHADER_READ_BIT);
+    stamp(1);
 
     vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, impl_->pipeline.layout, 0, 1, &binding.set, 0,
                             nullptr);
     // Two runs of the list, each in dispatches of at most the device's workgroup count.
     const std::uint32_t max_groups = impl_->context->properties().limits.maxComputeWorkGroupCount[0];
     bool first_dispatch = true;
+    std::uint32_t part = 2;
     for (auto [begin, end, variant] : {std::tuple{0u, tiles.traced, traced_variant},
                                        std::tuple{tiles.traced, std::uint32_t(tiles.codes.size()), misses_variant}}) {
-        if (begin == end) continue;
+        if (begin == end) {
+            stamp(part++);
+            continue;
+        }
         vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, impl_->pipeline.pipelines[variant]);
         for (std::uint32_t first = begin; first < end; first += max_groups) {
             if (!first_dispatch) {
@@ -456,6 +467,7 @@ Status Tracer::record(VkCommandBuffer cmd, const TraceBinding& binding, const Gp
             vkCmdPushConstants(cmd, impl_->pipeline.layout, VK_SHADER_STAGE_COMPUTE_BIT, 0, sizeof(params), &params);
             vkCmdDispatch(cmd, std::min(max_groups, end - first), 1, 1);
         }
+        stamp(part++);
     }
     return success();
 }
