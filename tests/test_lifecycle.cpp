@@ -19,6 +19,7 @@
 #include <gtest/gtest.h>
 
 #include "counting_allocator.h"
+#include "gpu/resources.h"
 
 #include "support.h"
 #include "vkadf/adf.h"
@@ -193,6 +194,35 @@ TEST(Lifecycle, ValidatedCyclesAreSilentAndDoNotGrow) {
     print("with validation", 1000, 100, r);
     EXPECT_EQ(r.live_at_end, r.live_at_warm) << "host allocations grew between cycles 100 and 1000";
     test::expect_validation_clean(*context);
+}
+
+// A host that forgets to unbind leaks nothing once the tracer goes: the tracer frees the
+// bindings' tile-list buffers as its pool frees their descriptor sets.
+TEST(Lifecycle, BindingsNeverUnboundAreFreedWithTheTracer) {
+    CountingAllocator counter;
+    const VkAllocationCallbacks callbacks = counter.callbacks();
+    {
+        auto context = counted_context(counter, callbacks, /*validation=*/true);
+        ASSERT_TRUE(context);
+        auto gpu = upload_adf(*context, tiny_adf());
+        ASSERT_TRUE(gpu) << gpu.message();
+        auto colour = create_image(*context, VK_IMAGE_TYPE_2D, VK_FORMAT_R8G8B8A8_UNORM, {64, 64, 1},
+                                   VK_IMAGE_USAGE_STORAGE_BIT, "test colour target");
+        ASSERT_TRUE(colour) << colour.message();
+        {
+            auto tracer = Tracer::create(*context);
+            ASSERT_TRUE(tracer) << tracer.message();
+            TraceTargets targets;
+            targets.colour = colour->view;
+            targets.width = targets.height = 64;
+            for (int i = 0; i < 3; ++i) ASSERT_TRUE(tracer.value()->bind(gpu.value(), targets));
+        }  // the tracer goes with three bindings never unbound
+        GpuAdf g = gpu.value();
+        destroy_gpu_adf(*context, g);
+        destroy_image(*context, *colour);
+        test::expect_validation_clean(*context);
+    }  // the validation layer reports objects left at vkDestroyDevice
+    EXPECT_EQ(counter.settled_live_count(0), 0u) << "allocations left after the context was destroyed";
 }
 
 }  // namespace

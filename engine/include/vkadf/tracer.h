@@ -93,7 +93,7 @@ Result<TraceCamera> trace_camera(const glm::mat4& view, const glm::mat4& project
 
 // A descriptor set tying one GpuAdf to one set of targets, and the small buffer record()
 // writes the frame's tile list to; make one per swapchain image (or frame in flight), and give
-// it back with Tracer::unbind.
+// it back with Tracer::unbind (the Tracer frees any left when it goes).
 struct TraceBinding {
     VkDescriptorSet set = VK_NULL_HANDLE;
     GpuBuffer tiles;  // one uint per 8x8 tile of the targets, written by record()

@@ -26,9 +26,13 @@ struct Tracer::Impl {
     VkDescriptorPool pool = VK_NULL_HANDLE;
     // 1x1 stand-ins for optional targets the host does not provide (in GENERAL layout).
     GpuImage placeholder_r32f, placeholder_rgba32f, placeholder_r32ui;
+    // The tile-list buffers of the bindings not yet unbound: freed with the tracer, as the
+    // pool frees their descriptor sets, so a binding a host forgets leaks nothing.
+    std::vector<GpuBuffer> live_tile_lists;
     ~Impl() {
         if (!context) return;
         VkDevice device = context->device();
+        for (GpuBuffer& buffer : live_tile_lists) destroy_buffer(*context, buffer);
         if (pool) vkDestroyDescriptorPool(device, pool, context->allocator());
         destroy_compute_pipeline(*context, pipeline);
         for (GpuImage* image : {&placeholder_r32f, &placeholder_rgba32f, &placeholder_r32ui})
@@ -296,13 +300,21 @@ Result<TraceBinding> Tracer::bind(const GpuAdf& adf, const TraceTargets& targets
     binding.has_normal = targets.normal != VK_NULL_HANDLE;
     binding.has_stats = targets.stats != VK_NULL_HANDLE;
     binding.has_hw_depth = targets.hw_depth != VK_NULL_HANDLE;
+    impl_->live_tile_lists.push_back(binding.tiles);
     return binding;
 }
 
 void Tracer::unbind(TraceBinding& binding) {
     if (binding.set) vkFreeDescriptorSets(impl_->context->device(), impl_->pool, 1, &binding.set);
     binding.set = VK_NULL_HANDLE;
-    destroy_buffer(*impl_->context, binding.tiles);
+    auto& live = impl_->live_tile_lists;
+    const auto it = std::find_if(live.begin(), live.end(),
+                                 [&](const GpuBuffer& b) { return b.buffer && b.buffer == binding.tiles.buffer; });
+    if (it != live.end()) {
+        destroy_buffer(*impl_->context, *it);
+        live.erase(it);
+    }
+    binding.tiles = GpuBuffer{};
 }
 
 TraceCamera trace_camera(const Camera& camera, std::uint32_t width, std::uint32_t height) {
