@@ -4,7 +4,7 @@ add_executable(vkadf_cli
   vkadf/cmd_query.cpp vkadf/cmd_compare.cpp vkadf/cmd_bench.cpp)
 set_target_properties(vkadf_cli PROPERTIES OUTPUT_NAME vkadf RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 target_link_libraries(vkadf_cli PRIVATE vkadf nlohmann_json::nlohmann_json)
-target_include_directories(vkadf_cli PRIVATE ${CMAKE_SOURCE_DIR}/engine/src)
+target_include_directories(vkadf_cli PRIVATE ${CMAKE_SOURCE_DIR}/engine/src ${CMAKE_SOURCE_DIR})
 target_compile_options(vkadf_cli PRIVATE -Wall -Wextra)
 
 # ---- Install (owner: packaging) ----------------------------------------------------------

@@ -1,11 +1,14 @@
 #include "cli.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 
 #include <sys/resource.h>
+
+#include "shaders/layout.h"
 
 namespace vkadf::cli {
 
@@ -58,6 +61,29 @@ std::FILE* usage_stream(const Args& args, const std::string& command, const std:
     if (args.has("--help")) return stdout;
     std::fprintf(stderr, "vkadf %s: %s\n\n", command.c_str(), problem.c_str());
     return stderr;
+}
+
+RayStats ray_stats(const Frame& frame) {
+    RayStats r;
+    std::vector<std::uint32_t> steps(frame.stats.size());
+    for (std::size_t p = 0; p < frame.stats.size(); ++p) {
+        steps[p] = frame.stats[p] & ((1u << layout::STATS_CELLS_SHIFT) - 1u);
+        const double cells = frame.stats[p] >> layout::STATS_CELLS_SHIFT;
+        const bool hit = p < frame.depth.size() && std::isfinite(frame.depth[p]);
+        r.rays += 1;
+        r.hits += hit;
+        r.steps += steps[p];
+        r.cells += cells;
+        r.hit_steps += hit ? steps[p] : 0.0;
+        r.hit_cells += hit ? cells : 0.0;
+    }
+    std::sort(steps.begin(), steps.end());
+    if (!steps.empty()) {
+        r.steps_max = steps.back();
+        r.steps_p99 = steps[steps.size() * 99 / 100];
+        r.steps_p999 = steps[steps.size() * 999 / 1000];
+    }
+    return r;
 }
 
 Result<int> parse_int(const std::string& text, const std::string& what, int lo, int hi) {

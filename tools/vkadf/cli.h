@@ -14,6 +14,7 @@
 #include "vkadf/adf.h"
 #include "vkadf/camera.h"
 #include "vkadf/gpu.h"
+#include "vkadf/image.h"
 #include "vkadf/result.h"
 
 namespace vkadf::cli {
@@ -66,6 +67,15 @@ struct LoadedAdf {
     bool built = false;
 };
 Result<LoadedAdf> load_or_build(const std::string& path, const Args& args, bool progress);
+
+// Sphere-tracing steps and cells per ray from a frame's statistics target (layout.h:
+// steps | cells << STATS_CELLS_SHIFT), over all rays and over the rays that hit.
+struct RayStats {
+    double rays = 0, hits = 0;
+    double steps = 0, cells = 0, hit_steps = 0, hit_cells = 0;  // sums
+    std::uint32_t steps_max = 0, steps_p99 = 0, steps_p999 = 0;
+};
+RayStats ray_stats(const Frame& frame);
 
 Json adf_json(const Adf& adf);  // the fields of `info --json`
 Json build_stats_json(const BuildStats& stats);

@@ -174,13 +174,11 @@ int cmd_bench(int argc, char** argv) {
                 status = frame.error();
                 break;
             }
-            for (std::size_t p = 0; p < frame->stats.size(); ++p) {
-                const double s = frame->stats[p] & 0xFFFF, c = frame->stats[p] >> 16;
-                steps_sum += s;
-                cells_sum += c;
-                steps_max = std::max(steps_max, s);
-                hits += std::isfinite(frame->depth[p]);
-            }
+            const RayStats stats = ray_stats(frame.value());
+            steps_sum += stats.steps;
+            cells_sum += stats.cells;
+            steps_max = std::max(steps_max, double(stats.steps_max));
+            hits += stats.hits;
             rays += pixels;
             options.stats = false;
             options.depth = false;

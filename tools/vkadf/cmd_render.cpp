@@ -165,17 +165,7 @@ int cmd_render(int argc, char** argv) {
             std::sort(gpu_ms.begin(), gpu_ms.end());
             std::sort(wall_ms.begin(), wall_ms.end());
             const double median = gpu_ms[gpu_ms.size() / 2];
-            // Steps and cells per ray, over all rays and over the rays that hit.
-            double steps = 0.0, cells = 0.0, hits = 0.0, hit_steps = 0.0, hit_cells = 0.0;
-            for (std::size_t p = 0; p < frame->stats.size(); ++p) {
-                const double s = frame->stats[p] & 0xFFFF, c = frame->stats[p] >> 16;
-                const bool hit = p < frame->depth.size() && frame->depth[p] < INFINITY;
-                steps += s;
-                cells += c;
-                hits += hit;
-                hit_steps += hit ? s : 0.0;
-                hit_cells += hit ? c : 0.0;
-            }
+            const RayStats stats = ray_stats(frame.value());
             const double pixels = double(size.x) * size.y;
             if (Status s = write_outputs(args, frame.value()); !s) status = fail(s.message());
             if (json) {
@@ -186,25 +176,20 @@ int cmd_render(int argc, char** argv) {
                 j["gpu_ms"] = median;
                 j["wall_ms"] = wall_ms[wall_ms.size() / 2];
                 j["mrays_per_s"] = pixels / (median * 1e3);
-                j["mean_steps"] = steps / pixels;
-                j["mean_cells"] = cells / pixels;
-                j["hit_fraction"] = hits / pixels;
-                j["hit_mean_steps"] = hits > 0.0 ? hit_steps / hits : 0.0;
-                j["hit_mean_cells"] = hits > 0.0 ? hit_cells / hits : 0.0;
-                std::vector<std::uint32_t> per_ray(frame->stats.size());
-                for (std::size_t p = 0; p < per_ray.size(); ++p) per_ray[p] = frame->stats[p] & 0xFFFF;
-                std::sort(per_ray.begin(), per_ray.end());
-                if (!per_ray.empty()) {
-                    j["steps_p99"] = per_ray[per_ray.size() * 99 / 100];
-                    j["steps_p999"] = per_ray[per_ray.size() * 999 / 1000];
-                    j["steps_max"] = per_ray.back();
-                }
+                j["mean_steps"] = stats.steps / pixels;
+                j["mean_cells"] = stats.cells / pixels;
+                j["hit_fraction"] = stats.hits / pixels;
+                j["hit_mean_steps"] = stats.hits > 0.0 ? stats.hit_steps / stats.hits : 0.0;
+                j["hit_mean_cells"] = stats.hits > 0.0 ? stats.hit_cells / stats.hits : 0.0;
+                j["steps_p99"] = stats.steps_p99;
+                j["steps_p999"] = stats.steps_p999;
+                j["steps_max"] = stats.steps_max;
                 std::printf("%s\n", j.dump().c_str());
             } else if (status == 0) {
                 std::printf("frame time %.2f ms (GPU timestamps, median of %zu; wall %.2f ms) for %dx%d on %s: "
                             "%.1f Mrays/s, %.1f steps per ray, %.1f%% of pixels hit\n",
                             median, gpu_ms.size(), wall_ms[wall_ms.size() / 2], size.x, size.y,
-                            ctx.device_name().c_str(), pixels / (median * 1e3), steps / pixels, 100.0 * hits / pixels);
+                            ctx.device_name().c_str(), pixels / (median * 1e3), stats.steps / pixels, 100.0 * stats.hits / pixels);
                 std::printf("wrote %s\n", args.get("-o").c_str());
             }
         }
