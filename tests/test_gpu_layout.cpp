@@ -90,7 +90,7 @@ TEST(GpuLayout, OccupiedCellsHoldEverySurfaceLeaf) {
         const float side = float(1u << OCCUPANCY_LEVEL);
         auto code = [&](glm::vec3 local) {
             const glm::uvec3 c = glm::min(glm::uvec3(local * side), glm::uvec3(side - 1.0f));
-            return c.x | c.y << 8 | c.z << 16;
+            return occupied_cell_code(c);
         };
         std::mt19937 rng(11);
         std::uniform_real_distribution<float> u(0.0f, 1.0f);

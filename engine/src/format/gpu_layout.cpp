@@ -337,7 +337,7 @@ std::vector<std::uint32_t> occupied_cells(const GpuLayout& gpu) {
     }
     std::vector<std::uint32_t> cells;
     for (std::uint32_t i = 0; i < occupied.size(); ++i)
-        if (occupied[i]) cells.push_back((i % side) | ((i / side) % side) << 8 | (i / (side * side)) << 16);
+        if (occupied[i]) cells.push_back(occupied_cell_code({i % side, (i / side) % side, i / (side * side)}));
     return cells;
 }
 

@@ -47,7 +47,6 @@ constexpr std::uint32_t kMaxBindings = 64;
 // Tiles [x0, x1) x [y0, y1) of the image, in TRACE_WORKGROUP_X x TRACE_WORKGROUP_Y pixels.
 struct TileRect {
     std::uint32_t x0 = 0, y0 = 0, x1 = 0, y1 = 0;
-    bool empty() const { return x0 >= x1 || y0 >= y1; }
     bool operator==(const TileRect&) const = default;
 };
 
@@ -141,7 +140,7 @@ TileList plan_tiles(const L::TraceParams& params, const GpuAdf& adf, bool cull) 
     std::vector<std::int32_t> edges(std::size_t(stride) * all.y1, 0);
     const double side = 1.0 / double(1u << OCCUPANCY_LEVEL);
     for (std::uint32_t code : adf.occupied_cells) {
-        const glm::dvec3 cell{double(code & 0xFFu), double((code >> 8) & 0xFFu), double(code >> 16)};
+        const glm::dvec3 cell(occupied_cell_position(code));
         const TileRect r = projection.reaching(cell * side, (cell + 1.0) * side);
         if (r == all) return trace_all();
         for (std::uint32_t y = r.y0; y < r.y1; ++y) {
