@@ -22,12 +22,19 @@ Dual lerp_step(const Dual& a, const Dual& b, float s, int axis) {
     return r;
 }
 
+// The cubic Hermite basis at s: weights of p0, m0, p1, m1.
+struct HermiteBasis {
+    float s2, h00, h10, h01, h11;
+};
+HermiteBasis hermite_basis(float s) {
+    const float s2 = s * s, s3 = s2 * s;
+    return {s2, 2.0f * s3 - 3.0f * s2 + 1.0f, s3 - 2.0f * s2 + s, -2.0f * s3 + 3.0f * s2, s3 - s2};
+}
+
 // Cubic Hermite step along `axis`: p0, p1 values, m0, m1 tangents (h times the derivative).
 Dual hermite_step(const Dual& p0, const Dual& p1, const Dual& m0, const Dual& m1, float s,
                   int axis) {
-    const float s2 = s * s, s3 = s2 * s;
-    const float h00 = 2.0f * s3 - 3.0f * s2 + 1.0f, h10 = s3 - 2.0f * s2 + s;
-    const float h01 = -2.0f * s3 + 3.0f * s2, h11 = s3 - s2;
+    const auto [s2, h00, h10, h01, h11] = hermite_basis(s);
     Dual r = h00 * p0 + h10 * m0 + h01 * p1 + h11 * m1;
     const float d00 = 6.0f * s2 - 6.0f * s, d10 = 3.0f * s2 - 4.0f * s + 1.0f;
     const float d01 = -6.0f * s2 + 6.0f * s, d11 = 3.0f * s2 - 2.0f * s;
@@ -103,10 +110,8 @@ namespace {
 float lerp_value(float a, float b, float s) { return a + (b - a) * s; }
 
 float hermite_value(float p0, float p1, float m0, float m1, float s) {
-    const float s2 = s * s, s3 = s2 * s;
-    const float h00 = 2.0f * s3 - 3.0f * s2 + 1.0f, h10 = s3 - 2.0f * s2 + s;
-    const float h01 = -2.0f * s3 + 3.0f * s2, h11 = s3 - s2;
-    return h00 * p0 + h10 * m0 + h01 * p1 + h11 * m1;
+    const HermiteBasis b = hermite_basis(s);
+    return b.h00 * p0 + b.h10 * m0 + b.h01 * p1 + b.h11 * m1;
 }
 
 }  // namespace
