@@ -299,7 +299,8 @@ private:
         // run that is a compact 3D block, not a stretch of a z slice, walks the same parts of
         // the winding-number tree (which the oracle walks once for a batch of such points:
         // WindingNumber::inside_many) and of Embree's BVH point after point, so they stay in cache.
-        // Each query depends on its point alone, so the order changes no result.
+        // Each result depends on its point alone (the oracle's bounded searches give query()'s
+        // bits), so the order changes no result.
         parallel_sort(missing);
         missing.erase(std::unique(missing.begin(), missing.end()), missing.end());
         if (missing.empty()) return index;
@@ -413,12 +414,13 @@ private:
     }
 
     Status check_memory(std::size_t cells, int level) const {
-        // Per cell at most 8 corners and 27 test points enter the cache (about 64 bytes per
-        // entry with the hash table), plus node, leaf and corner storage.
-        const std::size_t per_cell = (test_points_.size() + 8) * 64 + 4 + 32 + 8 * values_per_corner(adf_.mode) * 4;
-        const std::size_t estimate = known_.size() * 64 + adf_.corner_count() * 48 +
-                                     adf_.corner_values.size() * 4 + adf_.leaf_corners.size() * 4 +
-                                     cells * per_cell;
+        // Every evaluated point costs its slot in known_ (16 bytes, the table at most 2/3 full
+        // and grown by doubling: up to 48 bytes a key), its Exact and its corner_of_ entry. Per
+        // cell at most 8 corners and the test points are new, plus node, leaf and corner storage.
+        constexpr std::size_t per_point = 48 + sizeof(Exact) + sizeof(std::uint32_t);
+        const std::size_t per_cell = (test_points_.size() + 8) * per_point + 4 + 32 + 8 * values_per_corner(adf_.mode) * 4;
+        const std::size_t estimate = known_.size() * per_point + adf_.corner_values.size() * 4 +
+                                     adf_.leaf_corners.size() * 4 + cells * per_cell;
         if (estimate <= memory_budget_) return success();
         return Error{"the build would need about " + std::to_string(estimate >> 20) + " MiB at level " +
                      std::to_string(level) + " (" + std::to_string(cells) + " cells), over the memory budget of " +
