@@ -170,7 +170,7 @@ std::uint32_t WindingNumber::build(std::vector<std::uint32_t>& order, std::uint3
         std::nth_element(order.begin() + first, order.begin() + first + half, order.begin() + first + count,
                          [&](std::uint32_t x, std::uint32_t y) { return centroids[x][axis] < centroids[y][axis]; });
         node.count = 0;
-        // The right child first, right after this node: evaluate() visits it first (its stack
+        // The right child first, right after this node: the walk visits it first (its stack
         // pops the right child first), so the walk reads the node array forward. The order of
         // the sum, and so every bit of w, is the same either way.
         node.right = build(order, first + half, count - half, triangles, centroids);
@@ -263,40 +263,16 @@ inline double WindingNumber::far_field(const Expansion& e, const glm::dvec3& r, 
 }
 
 double WindingNumber::evaluate(const glm::dvec3& q, double beta2) const {
-    if (nodes_.empty()) return 0.0;
+    // One point is a batch of one: the same walk, so the same bits as in a batch.
     double w = 0.0;
-    std::uint32_t stack[128];
-    int top = 0;
-    stack[top++] = 0;
-    while (top > 0) {
-        const std::uint32_t index = stack[--top];
-        const Node& node = nodes_[index];
-        const glm::dvec3 r = node.center - q;
-        const double r2 = glm::dot(r, r);
-        if (r2 > beta2 * node.radius2) {
-            w += far_field(expansions_[index], r, r2);
-        } else if (node.count > 0) {
-            w += leaf_sum(q, leaves_[node.first], node.count);
-        } else {
-            // The left child is visited after the whole right subtree and lies past it in
-            // memory: fetched now, it is in cache by then. So are the children's expansions
-            // (5 cache lines each, in their own array), which the next step reads at once for
-            // a child it accepts. About 3% of the build's CPU time on 2CylinderEngine.
-            __builtin_prefetch(&nodes_[node.left]);
-            for (std::uint32_t child : {node.left, node.right}) {
-                const char* e = reinterpret_cast<const char*>(&expansions_[child]);
-                for (int line = 0; line < int(sizeof(Expansion)); line += 64) __builtin_prefetch(e + line);
-            }
-            stack[top++] = node.left;
-            stack[top++] = node.right;
-        }
-    }
+    evaluate_batch(&q, 1, beta2, &w);
     return w;
 }
 
 void WindingNumber::evaluate_batch(const glm::dvec3* q, std::uint64_t points, double beta2, double* out) const {
-    // evaluate()'s walk, with the set of points that opened each node: a node is visited once
-    // for all of them, in the order in which each point alone would visit it.
+    // A depth-first walk carrying the set of points that opened each node: a node is visited
+    // once for all of them, in the order in which each point alone would visit it, and each
+    // point's terms are added in that order (so a batch of one gives the same bits).
     static_assert(kBatch <= 64, "a batch is a 64-bit mask");
     if (nodes_.empty() || !points) return;
     struct Entry {
@@ -340,7 +316,10 @@ void WindingNumber::evaluate_batch(const glm::dvec3* q, std::uint64_t points, do
             for (std::uint64_t m = open; m; m &= m - 1) index[n++] = std::countr_zero(m);
             leaf_sum_batch(q, index, n, leaves_[node.first], node.count, out);
         } else {
-            // As in evaluate().
+            // The left child is visited after the whole right subtree and lies past it in
+            // memory: fetched now, it is in cache by then. So are the children's expansions
+            // (5 cache lines each, in their own array), which the next step reads at once for
+            // a child it accepts. About 3% of the build's CPU time on 2CylinderEngine.
             __builtin_prefetch(&nodes_[node.left]);
             for (std::uint32_t child : {node.left, node.right}) {
                 const char* e = reinterpret_cast<const char*>(&expansions_[child]);

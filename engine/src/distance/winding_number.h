@@ -78,7 +78,8 @@ private:
     void leaf_sum_batch(const glm::dvec3* q, const int* index, int n, const LeafBlock& leaf, std::uint32_t count,
                         double* out) const;
     double evaluate(const glm::dvec3& q, double beta2) const;
-    // Adds w to out[i] for each of the up to 64 points q[i] whose bit is set in `points`.
+    // Adds w to out[i] for each of the up to 64 points q[i] whose bit is set in `points`;
+    // evaluate() is a batch of one.
     void evaluate_batch(const glm::dvec3* q, std::uint64_t points, double beta2, double* out) const;
     std::uint32_t build(std::vector<std::uint32_t>& order, std::uint32_t first, std::uint32_t count,
                         const std::vector<Triangle>& triangles, const std::vector<glm::dvec3>& centroids);
