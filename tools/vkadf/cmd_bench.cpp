@@ -2,6 +2,7 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <memory>
 #include <sstream>
 
 #include "cli.h"
@@ -138,77 +139,114 @@ int cmd_bench(int argc, char** argv) {
     Context& ctx = *context.value();
     auto tracer = Tracer::create(ctx);
     if (!tracer) return fail(tracer.message());
-    auto renderer = OffscreenRenderer::create(ctx, *tracer.value(), std::uint32_t(size.x), std::uint32_t(size.y));
-    if (!renderer) return fail(renderer.message());
 
-    Json results = Json::array();
-    const double pixels = double(size.x) * size.y;
-    double first_median = 0.0;
-    std::printf("%-30s %9s %9s %9s %9s %9s %9s %10s %9s %9s %9s %7s\n", "mode", "cells", "MiB", "median", "p95",
-                "min", "wall", "Mrays/s", "steps", "max", "cells/ray", "ratio");
-    for (const Input& input : inputs) {
-        const std::string& label = input.label;
-        const LoadedAdf& loaded = input.loaded;
-        const Adf& adf = loaded.adf;
-        auto gpu = upload_adf(ctx, adf);
-        if (!gpu) return fail(gpu.message());
-        GpuAdf gpu_adf = gpu.value();
+    // Every input is uploaded, with a renderer of its own, before any frame: the timed frames
+    // then go round the inputs in turn, so that a slow spell of a shared machine falls on all
+    // of them alike instead of on whichever input it came during.
+    struct Run {
+        GpuAdf gpu;
+        std::unique_ptr<OffscreenRenderer> renderer;
         std::vector<double> gpu_ms, wall_ms, record_ms, update_ms, traced_ms, misses_ms;
         double steps_sum = 0.0, cells_sum = 0.0, steps_max = 0.0, hits = 0.0, rays = 0.0;
-        const int views = sweep > 0 ? sweep : 1;
-        Status status = success();
-        for (int v = 0; v < views && status; ++v) {
+    };
+    std::vector<Run> runs(inputs.size());
+    auto release = [&] {
+        for (Run& run : runs) {
+            run.renderer.reset();
+            if (run.gpu.upload_id != 0) destroy_gpu_adf(ctx, run.gpu);
+        }
+    };
+    for (std::size_t k = 0; k < inputs.size(); ++k) {
+        auto gpu = upload_adf(ctx, inputs[k].loaded.adf);
+        if (!gpu) {
+            release();
+            return fail(gpu.message());
+        }
+        runs[k].gpu = gpu.value();
+        auto renderer = OffscreenRenderer::create(ctx, *tracer.value(), std::uint32_t(size.x), std::uint32_t(size.y));
+        if (!renderer) {
+            release();
+            return fail(renderer.message());
+        }
+        runs[k].renderer = std::move(renderer.value());
+    }
+
+    const double pixels = double(size.x) * size.y;
+    const int views = sweep > 0 ? sweep : 1;
+    Status status = success();
+    for (int v = 0; v < views && status; ++v) {
+        std::vector<Camera> cameras;
+        std::vector<TraceOptions> options(inputs.size());
+        for (std::size_t k = 0; k < inputs.size() && status; ++k) {
+            const Adf& adf = inputs[k].loaded.adf;
             Orbit o = orbit.value();
             if (sweep > 0) o.azimuth_degrees += 360.0f * float(v) / float(sweep);
-            const Camera camera = orbit_camera(o, adf.bbox_min, adf.bbox_max, float(fov));
-            TraceOptions options;
-            options.stats = true;
-            options.max_steps = std::uint32_t(max_steps.value());
-            options.hit_epsilon = float(hit_epsilon.value());
-            options.soft_shadows = input.effects;
-            options.ambient_occlusion = input.effects;
-            options.cull_tiles = input.cull;
+            cameras.push_back(orbit_camera(o, adf.bbox_min, adf.bbox_max, float(fov)));
+            TraceOptions& option = options[k];
+            option.stats = true;
+            option.max_steps = std::uint32_t(max_steps.value());
+            option.hit_epsilon = float(hit_epsilon.value());
+            option.soft_shadows = inputs[k].effects;
+            option.ambient_occlusion = inputs[k].effects;
+            option.cull_tiles = inputs[k].cull;
             // Statistics from one read-back frame; timings from frames that only render.
-            auto frame = renderer.value()->render(gpu_adf, camera, options, nullptr, true);
+            Run& run = runs[k];
+            auto frame = run.renderer->render(run.gpu, cameras[k], option, nullptr, true);
             if (!frame) {
                 status = frame.error();
                 break;
             }
             const RayStats stats = ray_stats(frame.value());
-            steps_sum += stats.steps;
-            cells_sum += stats.cells;
-            steps_max = std::max(steps_max, double(stats.steps_max));
-            hits += stats.hits;
-            rays += pixels;
-            options.stats = false;
-            options.depth = false;
-            options.normal = false;
-            for (int i = 0; i < warmup.value() + frames.value(); ++i) {
+            run.steps_sum += stats.steps;
+            run.cells_sum += stats.cells;
+            run.steps_max = std::max(run.steps_max, double(stats.steps_max));
+            run.hits += stats.hits;
+            run.rays += pixels;
+            option.stats = false;
+            option.depth = false;
+            option.normal = false;
+        }
+        for (int i = 0; i < warmup.value() + frames.value() && status; ++i) {
+            for (std::size_t k = 0; k < inputs.size(); ++k) {
+                Run& run = runs[k];
                 FrameTiming timing;
-                auto f = renderer.value()->render(gpu_adf, camera, options, &timing, false);
+                auto f = run.renderer->render(run.gpu, cameras[k], options[k], &timing, false);
                 if (!f) {
                     status = f.error();
                     break;
                 }
                 if (i >= warmup.value()) {
-                    gpu_ms.push_back(timing.gpu_ms);
-                    wall_ms.push_back(timing.wall_ms);
-                    record_ms.push_back(timing.record_ms);
-                    update_ms.push_back(timing.update_ms);
-                    traced_ms.push_back(timing.traced_ms);
-                    misses_ms.push_back(timing.misses_ms);
+                    run.gpu_ms.push_back(timing.gpu_ms);
+                    run.wall_ms.push_back(timing.wall_ms);
+                    run.record_ms.push_back(timing.record_ms);
+                    run.update_ms.push_back(timing.update_ms);
+                    run.traced_ms.push_back(timing.traced_ms);
+                    run.misses_ms.push_back(timing.misses_ms);
                 }
             }
-            std::fprintf(stderr, "\r  %s: view %d/%d", label.c_str(), v + 1, views);
         }
-        std::fprintf(stderr, "\r");
-        destroy_gpu_adf(ctx, gpu_adf);
-        if (!status) return fail(status.message());
+        std::fprintf(stderr, "\r  timing: view %d/%d", v + 1, views);
+    }
+    std::fprintf(stderr, "\r%30s\r", "");
+    release();
+    if (!status) return fail(status.message());
+
+    Json results = Json::array();
+    double first_median = 0.0;
+    std::printf("%-30s %9s %9s %9s %9s %9s %9s %10s %9s %9s %9s %7s\n", "mode", "cells", "MiB", "median", "p95",
+                "min", "wall", "Mrays/s", "steps", "max", "cells/ray", "ratio");
+    for (std::size_t k = 0; k < inputs.size(); ++k) {
+        const std::string& label = inputs[k].label;
+        const LoadedAdf& loaded = inputs[k].loaded;
+        const Adf& adf = loaded.adf;
+        const Run& run = runs[k];
+        const std::vector<double>& gpu_ms = run.gpu_ms;
+        const double rays = run.rays;
         const double median = percentile(gpu_ms, 0.5), p95 = percentile(gpu_ms, 0.95);
         if (first_median == 0.0) first_median = median;
         Json j = adf_json(adf);
         j["mode"] = label;
-        j["tile_culling"] = input.cull;
+        j["tile_culling"] = inputs[k].cull;
         j["width"] = size.x;
         j["height"] = size.y;
         j["frames"] = gpu_ms.size();
@@ -216,18 +254,18 @@ int cmd_bench(int argc, char** argv) {
         j["median_ms"] = median;
         j["p95_ms"] = p95;
         j["min_ms"] = percentile(gpu_ms, 0.0);
-        j["wall_median_ms"] = percentile(wall_ms, 0.5);
-        j["wall_p95_ms"] = percentile(wall_ms, 0.95);
-        j["record_median_ms"] = percentile(record_ms, 0.5);
+        j["wall_median_ms"] = percentile(run.wall_ms, 0.5);
+        j["wall_p95_ms"] = percentile(run.wall_ms, 0.95);
+        j["record_median_ms"] = percentile(run.record_ms, 0.5);
         // The GPU time of record()'s stages: the tile-list update, the traced tiles, the misses.
-        j["stages_median_ms"] = {{"tile_list", percentile(update_ms, 0.5)},
-                                 {"traced", percentile(traced_ms, 0.5)},
-                                 {"misses", percentile(misses_ms, 0.5)}};
+        j["stages_median_ms"] = {{"tile_list", percentile(run.update_ms, 0.5)},
+                                 {"traced", percentile(run.traced_ms, 0.5)},
+                                 {"misses", percentile(run.misses_ms, 0.5)}};
         j["mrays_per_s"] = pixels / (median * 1e3);
-        j["mean_steps"] = steps_sum / rays;
-        j["max_steps"] = steps_max;
-        j["mean_cells"] = cells_sum / rays;
-        j["hit_fraction"] = hits / rays;
+        j["mean_steps"] = run.steps_sum / rays;
+        j["max_steps"] = run.steps_max;
+        j["mean_cells"] = run.cells_sum / rays;
+        j["hit_fraction"] = run.hits / rays;
         j["ratio_to_first"] = median / first_median;
         if (loaded.built) {
             j["build_seconds"] = loaded.stats.seconds;
@@ -235,8 +273,8 @@ int cmd_bench(int argc, char** argv) {
         }
         std::printf("%-30s %9zu %9.3f %9.2f %9.2f %9.2f %9.2f %10.2f %9.1f %9.0f %9.1f %7.2f\n", label.c_str(),
                     adf.nodes.size(), double(gpu_bytes(adf)) / (1 << 20), median, p95, percentile(gpu_ms, 0.0),
-                    percentile(wall_ms, 0.5),
-                    pixels / (median * 1e3), steps_sum / rays, steps_max, cells_sum / rays, median / first_median);
+                    percentile(run.wall_ms, 0.5), pixels / (median * 1e3), run.steps_sum / rays, run.steps_max,
+                    run.cells_sum / rays, median / first_median);
         results.push_back(j);
     }
     std::printf("(%dx%d on %s; times in ms from GPU timestamps, %d frames after %d warm-up per view)\n", size.x,
