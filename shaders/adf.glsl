@@ -85,6 +85,10 @@ struct Cell {
 vec4 corner_value(uint slot) {
     if (MODE == MODE_TRILINEAR)
         return vec4(unpackHalf2x16(corner_word(slot >> 1u) >> (16u * (slot & 1u))).x, 0.0, 0.0, 0.0);
+    if (corner_texel_uints(MODE, GRADIENTS) == 2u) {
+        uvec2 words = texelFetch(corner_texels, int(slot)).xy;  // the slot is the texel
+        return vec4(unpackHalf2x16(words.x), unpackHalf2x16(words.y));
+    }
     uint at = slot_halves(MODE, GRADIENTS) / 2u * slot;
     uint word = corner_word(at);
     if (GRADIENTS == GRADIENTS_FP16) return vec4(unpackHalf2x16(word), unpackHalf2x16(corner_word(at + 1u)));

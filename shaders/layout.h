@@ -119,6 +119,13 @@ VKADF_FN uint slot_halves(uint mode, uint gradients) {
     return mode == MODE_TRICUBIC ? value_and_gradient + 4u : value_and_gradient;
 }
 
+// Uints per texel of the corner buffer's view: 2 (R32G32_UINT) where a slot is exactly two uints
+// (fp16 gradients, pseudo-tricubic or trilinear-normals), so that a corner is one texel fetch
+// (lavapipe: one gather instead of two); 1 (R32_UINT) otherwise, with slots found by uint.
+VKADF_FN uint corner_texel_uints(uint mode, uint gradients) {
+    return mode != MODE_TRILINEAR && mode != MODE_TRICUBIC && gradients == GRADIENTS_FP16 ? 2u : 1u;
+}
+
 // lowbias32 (Chris Wellons' hash-prospector): a bijection on 32 bits with low bias.
 VKADF_FN uint hash_mix(uint x) {
     x ^= x >> 16u;
@@ -176,7 +183,7 @@ VKADF_FN vec3 decode_octahedral(vec2 e) {
 // quarter off the pseudo-tricubic frame. Texel buffers also allow 4x the elements there.
 VKADF_CONST BINDING_NODES = 0u;    // uniform texel buffer R32G32_UINT: header, entries, nodes
 VKADF_CONST BINDING_BUCKETS = 1u;  // uniform texel buffer R32_UINT: two 16-bit corner-hash seeds each
-VKADF_CONST BINDING_CORNERS = 2u;  // uniform texel buffer R32_UINT: the corner slots
+VKADF_CONST BINDING_CORNERS = 2u;  // uniform texel buffer R32_UINT or R32G32_UINT (corner_texel_uints): the corner slots
 VKADF_CONST BINDING_COLOUR = 3u;   // trace: storage image rgba8, the shaded colour
 VKADF_CONST BINDING_DEPTH = 4u;    // trace: storage image r32f, t along the unit ray (world)
 VKADF_CONST BINDING_NORMAL = 5u;   // trace: storage image rgba32f, unit normal (world), w = hit

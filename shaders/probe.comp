@@ -1,8 +1,8 @@
 #version 450
 #extension GL_GOOGLE_include_directive : require
 // Evaluates the GPU reconstruction at a list of world points, exactly as the tracer does
-// (same descent, same cell loading, same 7 steps), so tests can hold it against the C++
-// reference.
+// (same descent, same cell loading, the same forms of the 7 steps), so tests can hold it
+// against the C++ reference.
 #include "reconstruct.glsl"
 
 layout(local_size_x = PROBE_WORKGROUP) in;
@@ -18,11 +18,15 @@ void main() {
     if (i >= params.count.x) return;
     float root_size = params.root.w;
     vec3 local = (points[i].xyz - params.root.xyz) / root_size;
-    Leaf leaf;
-    vec4 f = sample_field(local, leaf);
-    // The value as the tracer's steps compute it, the gradient as its shading does.
-    float value = reconstruct_value(load_cell(leaf), cell_uvw(leaf, clamp(local, vec3(0.0), vec3(1.0))), leaf.size);
+    local = clamp(local, vec3(0.0), vec3(1.0));
+    Leaf leaf = find_leaf(local);
+    vec3 uvw = cell_uvw(leaf, local);
+    // The value as the tracer's steps compute it, the gradient as its shading does (here in
+    // root units).
+    ValueCell cell = value_cell(load_cell(leaf), leaf.size);
+    float value = cell_value(cell, uvw);
+    vec3 gradient = cell_field(cell, uvw).yzw * leaf.scale;
     // Empty leaves keep no corners on the GPU (layout.h): nothing to compare.
-    results[i] = leaf.type == KIND_SURFACE ? vec4(value * root_size, f.yzw) : vec4(uintBitsToFloat(0x7FC00000u));
+    results[i] = leaf.type == KIND_SURFACE ? vec4(value * root_size, gradient) : vec4(uintBitsToFloat(0x7FC00000u));
     leaf_cells[i] = uvec4(leaf.level, leaf.cell);
 }

@@ -93,57 +93,124 @@ vec4 reconstruct(Cell c, vec3 uvw, float h) {
     return vec4(F.x, F.yzw / h);
 }
 
-// The value alone, for the sphere-tracing steps: the same 7 steps without the partials, the 4
-// x-edges side by side in the lanes of a vec4 (edges (j,k) = 00, 10, 01, 11). Bit for bit the
-// value component of reconstruct() in exact arithmetic; the probe test holds the two together.
-vec4 hermite4(vec4 p0, vec4 p1, vec4 m0, vec4 m1, float s) {
-    float s2 = s * s, s3 = s2 * s;
-    return (2.0 * s3 - 3.0 * s2 + 1.0) * p0 + (s3 - 2.0 * s2 + s) * m0 + (-2.0 * s3 + 3.0 * s2) * p1 +
-           (s3 - s2) * m1;
-}
+// ---- The tracer's form ------------------------------------------------------------------------
+// The sphere-tracing steps need the value alone, at many points of one cell. What depends only
+// on the cell is done once, when the cell is loaded (value_cell()), so that a step does only
+// what depends on the point: the 4 x-edges, side by side in the lanes of a vec4 (edges (j,k) =
+// 00, 10, 01, 11), are cubics in u in power form, and the y and z derivatives that the later
+// steps need are lines in u, already times the cell side. Equal to reconstruct() in exact
+// arithmetic; the probe test holds the two together.
+struct ValueCell {
+    vec4 c0, c1, c2, c3;  // the x-edges: c0 + c1 u + c2 u^2 + c3 u^3 (trilinear: c0 + c1 u)
+    vec4 gy, dgy;         // h fy along the x-edges: gy + u dgy (pseudo-tricubic)
+    vec4 gz, dgz;         // h fz along the x-edges: gz + u dgz (pseudo-tricubic)
+    Cell cell;            // tricubic and trilinear-normals: they evaluate from the corners
+    float h;
+};
 
-float reconstruct_value(Cell c, vec3 uvw, float h) {
+// The cubic Hermite weights of p0, m0, p1, m1 at s, and their derivatives in s.
+vec4 hermite_weights(float s) {
+    float s2 = s * s;
+    return vec4(1.0 + s2 * (2.0 * s - 3.0), s + s2 * (s - 2.0), s2 * (3.0 - 2.0 * s), s2 * (s - 1.0));
+}
+vec4 hermite_slopes(float s) {
+    float s2 = s * s;
+    return vec4(6.0 * s2 - 6.0 * s, 3.0 * s2 - 4.0 * s + 1.0, -6.0 * s2 + 6.0 * s, 3.0 * s2 - 2.0 * s);
+}
+float weigh(vec4 w, float p0, float m0, float p1, float m1) { return w.x * p0 + w.y * m0 + w.z * p1 + w.w * m1; }
+vec2 weigh(vec4 w, vec2 p0, vec2 m0, vec2 p1, vec2 m1) { return w.x * p0 + w.y * m0 + w.z * p1 + w.w * m1; }
+vec4 weigh(vec4 w, vec4 p0, vec4 m0, vec4 p1, vec4 m1) { return w.x * p0 + w.y * m0 + w.z * p1 + w.w * m1; }
+
+ValueCell value_cell(Cell c, float h) {
+    ValueCell r;
+    r.cell = c;
+    r.h = h;
     // Corners (0,j,k) and (1,j,k) of the four x-edges.
     vec4 a0 = vec4(c.v[0].x, c.v[2].x, c.v[4].x, c.v[6].x), a1 = vec4(c.v[1].x, c.v[3].x, c.v[5].x, c.v[7].x);
-    if (TRILINEAR_DISTANCE) {
-        vec4 F = a0 + (a1 - a0) * uvw.x;
-        vec2 Fk = F.xz + (F.yw - F.xz) * uvw.y;
-        return Fk.x + (Fk.y - Fk.x) * uvw.z;
-    }
+    r.c0 = a0;
+    r.c1 = a1 - a0;
+    r.c2 = r.c3 = r.gy = r.dgy = r.gz = r.dgz = vec4(0.0);
+    if (MODE != MODE_PSEUDO_TRICUBIC) return r;
+    vec4 m0 = h * vec4(c.v[0].y, c.v[2].y, c.v[4].y, c.v[6].y), m1 = h * vec4(c.v[1].y, c.v[3].y, c.v[5].y, c.v[7].y);
+    r.c1 = m0;
+    r.c3 = m0 + m1 - 2.0 * (a1 - a0);
+    r.c2 = (a1 - a0) - m0 - r.c3;
+    r.gy = h * vec4(c.v[0].z, c.v[2].z, c.v[4].z, c.v[6].z);
+    r.dgy = h * vec4(c.v[1].z, c.v[3].z, c.v[5].z, c.v[7].z) - r.gy;
+    r.gz = h * vec4(c.v[0].w, c.v[2].w, c.v[4].w, c.v[6].w);
+    r.dgz = h * vec4(c.v[1].w, c.v[3].w, c.v[5].w, c.v[7].w) - r.gz;
+    return r;
+}
+
+// Tricubic's value: its x-steps interpolate the derivatives by Hermite too, per point.
+float tricubic_value(Cell c, vec3 uvw, float h) {
+    vec4 a0 = vec4(c.v[0].x, c.v[2].x, c.v[4].x, c.v[6].x), a1 = vec4(c.v[1].x, c.v[3].x, c.v[5].x, c.v[7].x);
     vec4 gx0 = vec4(c.v[0].y, c.v[2].y, c.v[4].y, c.v[6].y), gx1 = vec4(c.v[1].y, c.v[3].y, c.v[5].y, c.v[7].y);
     vec4 gy0 = vec4(c.v[0].z, c.v[2].z, c.v[4].z, c.v[6].z), gy1 = vec4(c.v[1].z, c.v[3].z, c.v[5].z, c.v[7].z);
     vec4 gz0 = vec4(c.v[0].w, c.v[2].w, c.v[4].w, c.v[6].w), gz1 = vec4(c.v[1].w, c.v[3].w, c.v[5].w, c.v[7].w);
-    vec4 F = hermite4(a0, a1, h * gx0, h * gx1, uvw.x);
-    vec4 Gy, Gz;
-    if (MODE == MODE_PSEUDO_TRICUBIC) {
-        Gy = gy0 + (gy1 - gy0) * uvw.x;
-        Gz = gz0 + (gz1 - gz0) * uvw.x;
-    } else {
-        vec4 fxy0 = vec4(c.m[0].x, c.m[2].x, c.m[4].x, c.m[6].x), fxy1 = vec4(c.m[1].x, c.m[3].x, c.m[5].x, c.m[7].x);
-        vec4 fxz0 = vec4(c.m[0].y, c.m[2].y, c.m[4].y, c.m[6].y), fxz1 = vec4(c.m[1].y, c.m[3].y, c.m[5].y, c.m[7].y);
-        vec4 fyz0 = vec4(c.m[0].z, c.m[2].z, c.m[4].z, c.m[6].z), fyz1 = vec4(c.m[1].z, c.m[3].z, c.m[5].z, c.m[7].z);
-        vec4 fxyz0 = vec4(c.m[0].w, c.m[2].w, c.m[4].w, c.m[6].w), fxyz1 = vec4(c.m[1].w, c.m[3].w, c.m[5].w, c.m[7].w);
-        Gy = hermite4(gy0, gy1, h * fxy0, h * fxy1, uvw.x);
-        Gz = hermite4(gz0, gz1, h * fxz0, h * fxz1, uvw.x);
-        vec4 Gyz = hermite4(fyz0, fyz1, h * fxyz0, h * fxyz1, uvw.x);
-        // y steps for the z-derivative carry Gyz as its tangent (tricubic only).
-        vec2 Gzk = hermite4(vec4(Gz.xz, 0.0, 0.0), vec4(Gz.yw, 0.0, 0.0), vec4(h * Gyz.xz, 0.0, 0.0),
-                            vec4(h * Gyz.yw, 0.0, 0.0), uvw.y).xy;
-        vec2 Fk = hermite4(vec4(F.xz, 0.0, 0.0), vec4(F.yw, 0.0, 0.0), vec4(h * Gy.xz, 0.0, 0.0),
-                           vec4(h * Gy.yw, 0.0, 0.0), uvw.y).xy;
-        return hermite4(vec4(Fk.x), vec4(Fk.y), vec4(h * Gzk.x), vec4(h * Gzk.y), uvw.z).x;
-    }
-    vec2 Fk = hermite4(vec4(F.xz, 0.0, 0.0), vec4(F.yw, 0.0, 0.0), vec4(h * Gy.xz, 0.0, 0.0),
-                       vec4(h * Gy.yw, 0.0, 0.0), uvw.y).xy;
-    vec2 Gzk = Gz.xz + (Gz.yw - Gz.xz) * uvw.y;
-    return hermite4(vec4(Fk.x), vec4(Fk.y), vec4(h * Gzk.x), vec4(h * Gzk.y), uvw.z).x;
+    vec4 fxy0 = vec4(c.m[0].x, c.m[2].x, c.m[4].x, c.m[6].x), fxy1 = vec4(c.m[1].x, c.m[3].x, c.m[5].x, c.m[7].x);
+    vec4 fxz0 = vec4(c.m[0].y, c.m[2].y, c.m[4].y, c.m[6].y), fxz1 = vec4(c.m[1].y, c.m[3].y, c.m[5].y, c.m[7].y);
+    vec4 fyz0 = vec4(c.m[0].z, c.m[2].z, c.m[4].z, c.m[6].z), fyz1 = vec4(c.m[1].z, c.m[3].z, c.m[5].z, c.m[7].z);
+    vec4 fxyz0 = vec4(c.m[0].w, c.m[2].w, c.m[4].w, c.m[6].w), fxyz1 = vec4(c.m[1].w, c.m[3].w, c.m[5].w, c.m[7].w);
+    vec4 wu = hermite_weights(uvw.x), wv = hermite_weights(uvw.y), ww = hermite_weights(uvw.z);
+    vec4 F = weigh(wu, a0, h * gx0, a1, h * gx1);
+    vec4 Gy = weigh(wu, gy0, h * fxy0, gy1, h * fxy1);
+    vec4 Gz = weigh(wu, gz0, h * fxz0, gz1, h * fxz1);
+    vec4 Gyz = weigh(wu, fyz0, h * fxyz0, fyz1, h * fxyz1);
+    // The y steps for the z-derivative carry Gyz as its tangent.
+    vec2 Gzk = weigh(wv, Gz.xz, h * Gyz.xz, Gz.yw, h * Gyz.yw);
+    vec2 Fk = weigh(wv, F.xz, h * Gy.xz, F.yw, h * Gy.yw);
+    return weigh(ww, Fk.x, h * Gzk.x, Fk.y, h * Gzk.y);
 }
 
-// The field at a point (root units) with a full descent: for the refinement and the probe.
-vec4 sample_field(vec3 local, out Leaf leaf) {
-    local = clamp(local, vec3(0.0), vec3(1.0));
-    leaf = find_leaf(local);
-    return reconstruct(load_cell(leaf), cell_uvw(leaf, local), leaf.size);
+// The reconstruction's value at uvw in [0,1]^3 (a little outside is fine: the cubics extend).
+float cell_value(ValueCell c, vec3 uvw) {
+    if (MODE == MODE_TRICUBIC) return tricubic_value(c.cell, uvw, c.h);
+    float u = uvw.x, v = uvw.y, w = uvw.z;
+    if (TRILINEAR_DISTANCE) {
+        vec4 F = c.c0 + c.c1 * u;
+        vec2 Fk = F.xz + (F.yw - F.xz) * v;
+        return Fk.x + (Fk.y - Fk.x) * w;
+    }
+    // Each step of a ray waits for the last, and lavapipe runs one SIMD group at a time, so
+    // what counts here is the longest chain of dependent operations more than their number: the
+    // x-edges take two multiply-adds after u (Estrin's scheme), and in the y and z steps the
+    // values of the step before come in last, after the weights and tangents that do not wait
+    // for them. This took 2-3% off the pseudo-tricubic frame; Horner's form, with one more
+    // dependent operation, took 3% off the instructions but nothing off the time.
+    vec4 F = (c.c0 + u * c.c1) + (u * u) * (c.c2 + u * c.c3);
+    vec4 Gy = c.gy + u * c.dgy, Gz = c.gz + u * c.dgz;
+    vec4 wv = hermite_weights(v), ww = hermite_weights(w);
+    vec2 Fk = wv.x * F.xz + (wv.z * F.yw + (wv.y * Gy.xz + wv.w * Gy.yw));
+    vec2 Gzk = Gz.xz + (Gz.yw - Gz.xz) * v;
+    return ww.x * Fk.x + (ww.z * Fk.y + (ww.y * Gzk.x + ww.w * Gzk.y));
+}
+
+// (value, gradient) with the gradient in the cell's coordinates (d/du, d/dv, d/dw: divide by h
+// for root units), from the tracer's form: the same duals as reconstruct(), so that the tracer
+// need not keep the Cell through its walk as well for the hit's normal.
+vec4 cell_field(ValueCell c, vec3 uvw) {
+    if (MODE == MODE_TRICUBIC || MODE == MODE_TRILINEAR_NORMALS)
+        return reconstruct(c.cell, uvw, c.h) * vec4(1.0, c.h, c.h, c.h);
+    float u = uvw.x, v = uvw.y, w = uvw.z;
+    if (MODE == MODE_TRILINEAR) {
+        vec4 F = c.c0 + c.c1 * u;  // the x-edges; d/du = c1
+        vec2 Fk = F.xz + (F.yw - F.xz) * v, Fku = c.c1.xz + (c.c1.yw - c.c1.xz) * v, Fkv = F.yw - F.xz;
+        return vec4(Fk.x + (Fk.y - Fk.x) * w, Fku.x + (Fku.y - Fku.x) * w, Fkv.x + (Fkv.y - Fkv.x) * w, Fk.y - Fk.x);
+    }
+    vec4 F = (c.c0 + u * c.c1) + (u * u) * (c.c2 + u * c.c3);
+    vec4 Fu = c.c1 + u * (2.0 * c.c2 + 3.0 * u * c.c3);
+    vec4 Gy = c.gy + u * c.dgy, Gz = c.gz + u * c.dgz;
+    vec4 wv = hermite_weights(v), sv = hermite_slopes(v);
+    vec2 Fk = weigh(wv, F.xz, Gy.xz, F.yw, Gy.yw);
+    vec2 Fku = weigh(wv, Fu.xz, c.dgy.xz, Fu.yw, c.dgy.yw);
+    vec2 Fkv = weigh(sv, F.xz, Gy.xz, F.yw, Gy.yw);
+    vec2 Gzk = Gz.xz + (Gz.yw - Gz.xz) * v;
+    vec2 Gzku = c.dgz.xz + (c.dgz.yw - c.dgz.xz) * v;
+    vec2 Gzkv = Gz.yw - Gz.xz;
+    vec4 ww = hermite_weights(w), sw = hermite_slopes(w);
+    return vec4(weigh(ww, Fk.x, Gzk.x, Fk.y, Gzk.y), weigh(ww, Fku.x, Gzku.x, Fku.y, Gzku.y),
+                weigh(ww, Fkv.x, Gzkv.x, Fkv.y, Gzkv.y), weigh(sw, Fk.x, Gzk.x, Fk.y, Gzk.y));
 }
 
 #endif

@@ -89,7 +89,7 @@ Hit trace(vec3 o, vec3 d) {
     const float nudge = 1e-6;  // past a cell face, so the next lookup lands in the next cell
     const float secant_band = uintBitsToFloat(header_hash().w);  // the build's max error
     float t_prev = t, f_prev = 1.0, f_hit = 0.0;
-    Cell cell;
+    ValueCell value;
 
     // The walk: cross empty leaves with descents alone, then sphere-trace one surface leaf
     // with its corners loaded once; again, until a hit or the ray leaves the root cube. The
@@ -108,9 +108,12 @@ Hit trace(vec3 o, vec3 d) {
         }
         if (leaf.type != KIND_SURFACE) return h;
         float t_exit = cell_exit(leaf, o, inv);
-        cell = load_cell(leaf);
+        value = value_cell(load_cell(leaf), leaf.size);
+        // The cell's coordinates are linear in t: one multiply-add per step. No clamp: the
+        // steps stay inside the cell up to rounding, where the cubics extend smoothly.
+        vec3 uvw_at_0 = o * leaf.scale - leaf.origin, uvw_per_t = d * leaf.scale;
         while (h.steps < max_steps) {
-            float f = reconstruct_value(cell, cell_uvw(leaf, o + t * d), leaf.size);
+            float f = cell_value(value, uvw_at_0 + t * uvw_per_t);
             h.steps++;
             if (f < eps) {
                 h.hit = true;
@@ -143,7 +146,7 @@ Hit trace(vec3 o, vec3 d) {
     float denominator = f_hit - f_prev;
     if (abs(denominator) >= 1e-12)
         t = clamp(t - f_hit * (t - t_prev) / denominator, t_prev, t + 4.0 * eps);
-    vec4 f = reconstruct(cell, cell_uvw(leaf, o + t * d), leaf.size);
+    vec4 f = cell_field(value, cell_uvw(leaf, o + t * d));
     h.t = t_enter + t;
     h.normal = normalize(f.yzw);
     h.level = leaf.level;
@@ -156,7 +159,7 @@ float field_value(vec3 local) {
     Leaf leaf = find_leaf(local);
     // Empty leaves have no corners on the GPU; the surface is at least half a cell away.
     if (leaf.type != KIND_SURFACE) return 0.5 * leaf.size;
-    return reconstruct_value(load_cell(leaf), cell_uvw(leaf, local), leaf.size);
+    return cell_value(value_cell(load_cell(leaf), leaf.size), cell_uvw(leaf, local));
 }
 
 // Soft shadow towards `l` (Quilez's penumbra estimate): sphere-traces the ADF from p, empty
@@ -172,7 +175,7 @@ float soft_shadow(vec3 p, vec3 l, float start) {
     Leaf leaf = find_leaf(p + t * l);
     float t_exit = cell_exit(leaf, p, inv);
     bool loaded = false;
-    Cell cell;
+    ValueCell cell;
     for (int i = 0; i < 64 && t < t_leave; ++i) {
         vec3 q = p + t * l;
         if (t >= t_exit) {
@@ -185,10 +188,10 @@ float soft_shadow(vec3 p, vec3 l, float start) {
             continue;
         }
         if (!loaded) {
-            cell = load_cell(leaf);
+            cell = value_cell(load_cell(leaf), leaf.size);
             loaded = true;
         }
-        float f = reconstruct_value(cell, cell_uvw(leaf, q), leaf.size);
+        float f = cell_value(cell, cell_uvw(leaf, q));
         result = min(result, k * f / t);
         if (result < 0.01) return 0.0;
         t += max(f, 1e-4);

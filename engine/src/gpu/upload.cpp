@@ -31,7 +31,9 @@ Result<GpuAdf> upload_adf(Context& context, const Adf& adf) {
     const Part parts[] = {
         {node_bytes.data(), node_bytes.size(), "node buffer", &GpuAdf::nodes, VK_FORMAT_R32G32_UINT},
         {arrays.buckets.data(), arrays.bucket_bytes(), "corner-hash buffer", &GpuAdf::buckets, VK_FORMAT_R32_UINT},
-        {arrays.corners.data(), arrays.corner_bytes(), "corner buffer", &GpuAdf::corners, VK_FORMAT_R32_UINT}};
+        {arrays.corners.data(), arrays.corner_bytes(), "corner buffer", &GpuAdf::corners,
+         layout::corner_texel_uints(std::uint32_t(adf.mode), std::uint32_t(adf.gradients)) == 2 ? VK_FORMAT_R32G32_UINT
+                                                                                            : VK_FORMAT_R32_UINT}};
 
     // Device limits that validate() cannot know about, before anything is allocated.
     const std::uint32_t max_texels = context.properties().limits.maxTexelBufferElements;
