@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # Frame times of several ADFs on a noisy machine: runs `vkadf bench` RUNS times with the inputs
-# in rotating order (so that no input always runs first, which tends to come out slow on
-# lavapipe), then prints per input the fastest frame, the median over runs of each run's
-# fastest frame and of each run's median, and those against the first input's.
+# in rotating order (each run alternates its inputs frame by frame), then prints per input the
+# fastest frame, the median over runs of each run's fastest frame and of each run's median,
+# those against the first input's, and the median of each run's own ratio of medians to the
+# first input's: the figure least moved by the machine's slow spells.
 #
 #   scripts/bench-rotate.sh A.adf B.adf [C.adf ...]
 #
@@ -32,8 +33,8 @@ for ((r = 0; r < runs; ++r)); do
   echo "bench-rotate: run $((r + 1))/$runs" >&2
 done
 
-echo "| input | fastest ms | median of fastest ms | median of medians ms | ratio (of fastest) | ratio (of medians) |"
-echo "|---|---:|---:|---:|---:|---:|"
+echo "| input | fastest ms | median of fastest ms | median of medians ms | ratio (of fastest) | ratio (of medians) | median of the runs' ratios |"
+echo "|---|---:|---:|---:|---:|---:|---:|"
 for ((k = 0; k < n; ++k)); do
   grep "^$k " "$work/all.txt" | cut -d' ' -f2- > "$work/$k.txt"
 done
@@ -44,8 +45,11 @@ for ((k = 0; k < n; ++k)); do
   fastest=$(cut -d' ' -f1 "$work/$k.txt" | sort -g | head -1)
   mmin=$(cut -d' ' -f1 "$work/$k.txt" | median)
   mmed=$(cut -d' ' -f2 "$work/$k.txt" | median)
-  awk -v name="${inputs[$k]}" -v f="$fastest" -v a="$mmin" -v b="$mmed" -v a0="$base_min" -v b0="$base_med" \
-    'BEGIN { printf "| %s | %.2f | %.2f | %.2f | %.3f | %.3f |\n", name, f, a, b, a / a0, b / b0 }'
+  # Within a run the inputs' frames alternate (vkadf bench), so each run's own ratio of medians
+  # is the figure least moved by the machine's slow spells.
+  mratio=$(paste -d' ' "$work/$k.txt" "$work/0.txt" | awk '{ print $2 / $4 }' | median)
+  awk -v name="${inputs[$k]}" -v f="$fastest" -v a="$mmin" -v b="$mmed" -v a0="$base_min" -v b0="$base_med" -v r="$mratio" \
+    'BEGIN { printf "| %s | %.2f | %.2f | %.2f | %.3f | %.3f | %.3f |\n", name, f, a, b, a / a0, b / b0, r }'
 done
 echo
 echo "($runs runs of \`vkadf bench\`, inputs in rotating order, ${FRAMES:-10} frames each at ${SIZE:-512x512})"

@@ -153,6 +153,35 @@ TEST(Cli, BuildInfoQueryRenderEndToEnd) {
     EXPECT_TRUE(fs::exists(dir + "/b.exr"));
 }
 
+// The bench takes its inputs' frames in turn; every input gets all its frames and views, and
+// the same ADF twice gives the same statistics (they come from a read-back frame each).
+TEST(Cli, BenchTimesEveryInputAndWritesJson) {
+    const std::string dir = vkadf::test::temp_dir();
+    const std::string adf = dir + "/bunny.adf", trilinear = dir + "/trilinear.adf";
+    CliRun r = run_vkadf("build " + vkadf::test::sample_mesh() + " -o " + adf + " --max-level 6 --quiet");
+    ASSERT_EQ(r.status, 0) << r.output;
+    r = run_vkadf("build " + vkadf::test::sample_mesh() + " -o " + trilinear + " --max-level 6 --mode trilinear --quiet");
+    ASSERT_EQ(r.status, 0) << r.output;
+    r = run_vkadf("bench " + adf + " " + trilinear + " " + adf + " --size 64x48 --frames 3 --warmup 1 --orbit-sweep 2 "
+                  "--validation --json " + dir + "/bench.json");
+    ASSERT_EQ(r.status, 0) << r.output;
+    const auto bench = nlohmann::json::parse(read_file(dir + "/bench.json"));
+    ASSERT_EQ(bench["modes"].size(), 3u);
+    for (const auto& m : bench["modes"]) {
+        for (const char* key : {"mode", "median_ms", "p95_ms", "mrays_per_s", "mean_steps", "width", "height", "frames"})
+            EXPECT_TRUE(m.contains(key)) << key;
+        EXPECT_EQ(m["frames"], 6);  // 3 per view, 2 views
+        EXPECT_EQ(m["width"], 64);
+        EXPECT_EQ(m["height"], 48);
+        EXPECT_GT(double(m["median_ms"]), 0.0);
+    }
+    EXPECT_EQ(bench["modes"][0]["mode"], "pseudo-tricubic");
+    EXPECT_EQ(bench["modes"][1]["mode"], "trilinear");
+    EXPECT_EQ(bench["modes"][0]["mean_steps"], bench["modes"][2]["mean_steps"]);
+    EXPECT_EQ(bench["modes"][0]["mean_cells"], bench["modes"][2]["mean_cells"]);
+    EXPECT_GT(double(bench["modes"][0]["hit_fraction"]), 0.05);
+}
+
 TEST(Cli, AFailedRunKeepsAnExistingOutput) {
     const std::string dir = vkadf::test::temp_dir();
     const std::string keep = dir + "/keep.png";

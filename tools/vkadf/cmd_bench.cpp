@@ -5,6 +5,8 @@
 #include <memory>
 #include <sstream>
 
+#include <unistd.h>
+
 #include "cli.h"
 #include "util/atomic_file.h"
 #include "vkadf/tracer.h"
@@ -39,8 +41,8 @@ int cmd_bench(int argc, char** argv) {
         std::fprintf(out, "usage: vkadf bench IN.adf|MESH.glb [IN2.adf ...] [options]\n\n"
                     "Renders offscreen and reports, per reconstruction, the median and p95 frame time from\n"
                     "GPU timestamps and from the wall clock, Mrays/s, sphere-tracing steps and cells per ray,\n"
-                    "and the ratio to the first mode, all from one run. A mesh is built once per mode; .adf\n"
-                    "files are benchmarked as they are.\n\n"
+                    "and the ratio to the first mode, all from one run, whose timed frames go round the\n"
+                    "inputs in turn. A mesh is built once per mode; .adf files are benchmarked as they are.\n\n"
                     "options:\n"
                     "  --modes LIST        with a mesh: comma-separated (default trilinear,pseudo-tricubic)\n"
                     "  --size WxH          (default 512x512)\n"
@@ -173,6 +175,7 @@ int cmd_bench(int argc, char** argv) {
 
     const double pixels = double(size.x) * size.y;
     const int views = sweep > 0 ? sweep : 1;
+    const bool progress = isatty(fileno(stderr)) != 0;  // a line redrawn in place: terminals only
     Status status = success();
     for (int v = 0; v < views && status; ++v) {
         std::vector<Camera> cameras;
@@ -225,9 +228,9 @@ int cmd_bench(int argc, char** argv) {
                 }
             }
         }
-        std::fprintf(stderr, "\r  timing: view %d/%d", v + 1, views);
+        if (progress) std::fprintf(stderr, "\r  timing: view %d/%d", v + 1, views);
     }
-    std::fprintf(stderr, "\r%30s\r", "");
+    if (progress) std::fprintf(stderr, "\r%30s\r", "");
     release();
     if (!status) return fail(status.message());
 
