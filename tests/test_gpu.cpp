@@ -2,6 +2,8 @@
 // validation on) watching: the shader's reconstruction equals the reference at random points
 // in real cells, and a traced bunny matches exact ray casting of the mesh.
 #include <cmath>
+#include <cstdio>
+#include <optional>
 #include <random>
 
 #include <gtest/gtest.h>
@@ -156,6 +158,57 @@ TEST(Gpu, BunnyRenderMatchesExactRayCasting) {
     const double field_mean = field_sum / double(both), rendered_mean = rendered_sum / double(both);
     std::printf("normal error: rendered %.4f deg, ADF gradient at the exact hits %.4f deg\n", rendered_mean, field_mean);
     EXPECT_LT(std::fabs(rendered_mean - field_mean), 0.05 * field_mean);
+    test::expect_validation_clean(*context);
+}
+
+// Each scheme and gradient format goes through its own code in the tracer (its per-cell form,
+// its hit normal, the corner fetch of its slots): each renders the bunny like exact ray casting.
+TEST(Gpu, EverySchemeAndGradientFormatRendersLikeExactRayCasting) {
+    if (!test::has_shared()) GTEST_SKIP() << "../shared not present";
+    auto context = test::validated_context();
+    ASSERT_TRUE(context);
+    auto tracer = Tracer::create(*context);
+    ASSERT_TRUE(tracer.ok()) << tracer.message();
+    const int size = 128;
+    auto renderer = OffscreenRenderer::create(*context, *tracer.value(), size, size);
+    ASSERT_TRUE(renderer.ok()) << renderer.message();
+    struct Variant {
+        Mode mode;
+        Gradients gradients;
+        double normal_mean_degrees;  // what the scheme's normals can reach at level 7
+    };
+    std::unique_ptr<DistanceOracle> oracle;
+    std::unique_ptr<ExactRayCaster> caster;
+    std::optional<Frame> exact;
+    for (Variant variant : {Variant{Mode::trilinear, Gradients::oct16, 5.0}, Variant{Mode::trilinear_normals, Gradients::oct16, 5.0},
+                            Variant{Mode::pseudo_tricubic, Gradients::oct16, 4.5}, Variant{Mode::pseudo_tricubic, Gradients::fp16, 4.5},
+                            Variant{Mode::tricubic, Gradients::oct16, 4.5}, Variant{Mode::tricubic, Gradients::fp16, 4.5}}) {
+        const Adf adf = build_mesh_adf("bunny", variant.mode, 7, 1e-3, &oracle, variant.gradients);
+        const Camera camera = orbit_camera(*parse_orbit("orbit:30,20,1.6"), adf.bbox_min, adf.bbox_max);
+        if (!exact) {
+            auto made = ExactRayCaster::create(oracle->mesh());
+            ASSERT_TRUE(made.ok()) << made.message();
+            caster = std::move(made.value());
+            auto rendered = render_exact(*caster, camera, size, size);
+            ASSERT_TRUE(rendered.ok()) << rendered.message();
+            exact = std::move(rendered.value());
+        }
+        auto gpu = upload_adf(*context, adf);
+        ASSERT_TRUE(gpu.ok()) << gpu.message();
+        GpuAdf gpu_adf = gpu.value();
+        auto frame = renderer.value()->render(gpu_adf, camera, TraceOptions{});
+        destroy_gpu_adf(*context, gpu_adf);
+        ASSERT_TRUE(frame.ok()) << frame.message();
+        auto c = compare_frames(frame.value(), *exact, glm::length(adf.bbox_max - adf.bbox_min));
+        ASSERT_TRUE(c.ok()) << c.message();
+        std::printf("%-18s %s: hit/miss %.3g, depth p99 %.3g, normal mean %.2f deg\n", to_string(variant.mode),
+                    to_string(variant.gradients), c->hit_miss_disagreement, c->depth_error_p99, c->normal_angle_mean);
+        EXPECT_LT(c->hit_miss_disagreement, 2e-3) << to_string(variant.mode);
+        EXPECT_LT(c->depth_error_p99, 2.5e-3) << to_string(variant.mode);
+        EXPECT_LT(c->normal_angle_mean, variant.normal_mean_degrees) << to_string(variant.mode);
+    }
+    renderer.value().reset();
+    tracer.value().reset();
     test::expect_validation_clean(*context);
 }
 

@@ -8,6 +8,9 @@
 
 namespace vkadf {
 
+// The query pool: the frame's two timestamps (0, 1), then record()'s stage timestamps.
+constexpr std::uint32_t kFirstStageTimestamp = 2;
+
 struct OffscreenRenderer::Impl {
     Context* context = nullptr;
     Tracer* tracer = nullptr;
@@ -58,7 +61,7 @@ Result<std::unique_ptr<OffscreenRenderer>> OffscreenRenderer::create(Context& co
         VkQueryPoolCreateInfo info{};
         info.sType = VK_STRUCTURE_TYPE_QUERY_POOL_CREATE_INFO;
         info.queryType = VK_QUERY_TYPE_TIMESTAMP;
-        info.queryCount = 2 + kTraceTimestamps;  // around record(), and its stages
+        info.queryCount = kFirstStageTimestamp + kTraceTimestamps;  // around record(), and its stages
         if (Status s = vk_check(vkCreateQueryPool(context.device(), &info, context.allocator(), &impl->queries),
                                 "vkCreateQueryPool");
             !s)
@@ -96,13 +99,13 @@ Result<Frame> OffscreenRenderer::render(const GpuAdf& adf, const TraceCamera& ca
         for (GpuImage* image : {&r.colour, &r.depth, &r.normal, &r.stats, &r.hw_depth})
             image_barrier(cmd, image->image, before, kImageComputeStorageWrite);
         if (r.queries) {
-            vkCmdResetQueryPool(cmd, r.queries, 0, 2 + kTraceTimestamps);
+            vkCmdResetQueryPool(cmd, r.queries, 0, kFirstStageTimestamp + kTraceTimestamps);
             vkCmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, r.queries, 0);
         }
         const auto record_start = std::chrono::steady_clock::now();
         TraceOptions staged = options;
         staged.timestamp_pool = r.queries;
-        staged.first_timestamp = 2;
+        staged.first_timestamp = kFirstStageTimestamp;
         recorded = r.tracer->record(cmd, r.binding, adf, camera, staged, model);
         record_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - record_start).count();
         if (r.queries) vkCmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_BOTTOM_OF_PIPE_BIT, r.queries, 1);
@@ -116,9 +119,9 @@ Result<Frame> OffscreenRenderer::render(const GpuAdf& adf, const TraceCamera& ca
         timing->record_ms = record_ms;
         timing->gpu_ms = timing->wall_ms;
         if (r.queries) {
-            std::uint64_t stamps[2 + kTraceTimestamps] = {};
-            if (vkGetQueryPoolResults(r.context->device(), r.queries, 0, 2 + kTraceTimestamps, sizeof(stamps),
-                                      stamps, sizeof(std::uint64_t),
+            constexpr std::uint32_t count = kFirstStageTimestamp + kTraceTimestamps;
+            std::uint64_t stamps[count] = {};
+            if (vkGetQueryPoolResults(r.context->device(), r.queries, 0, count, sizeof(stamps), stamps, sizeof(std::uint64_t),
                                       VK_QUERY_RESULT_64_BIT | VK_QUERY_RESULT_WAIT_BIT) == VK_SUCCESS) {
                 const std::uint32_t bits = r.context->timestamp_valid_bits();
                 const std::uint64_t mask = bits >= 64 ? ~0ull : ((1ull << bits) - 1);
@@ -126,10 +129,12 @@ Result<Frame> OffscreenRenderer::render(const GpuAdf& adf, const TraceCamera& ca
                     return double((stamps[to] - stamps[from]) & mask) * r.context->properties().limits.timestampPeriod *
                            1e-6;
                 };
+                // The order of record()'s stage timestamps is documented at TraceOptions.
+                const int stage = int(kFirstStageTimestamp);
                 timing->gpu_ms = ms(0, 1);
-                timing->update_ms = ms(2, 3);
-                timing->traced_ms = ms(3, 4);
-                timing->misses_ms = ms(4, 5);
+                timing->update_ms = ms(stage, stage + 1);
+                timing->traced_ms = ms(stage + 1, stage + 2);
+                timing->misses_ms = ms(stage + 2, stage + 3);
             }
         }
     }
