@@ -17,14 +17,22 @@ vec4 lerp_step(vec4 a, vec4 b, float s, int axis) {
     return r;
 }
 
+// The cubic Hermite weights of p0, m0, p1, m1 at s, and their derivatives in s.
+vec4 hermite_weights(float s) {
+    float s2 = s * s;
+    return vec4(1.0 + s2 * (2.0 * s - 3.0), s + s2 * (s - 2.0), s2 * (3.0 - 2.0 * s), s2 * (s - 1.0));
+}
+vec4 hermite_slopes(float s) {
+    float s2 = s * s;
+    return vec4(6.0 * s2 - 6.0 * s, 3.0 * s2 - 4.0 * s + 1.0, -6.0 * s2 + 6.0 * s, 3.0 * s2 - 2.0 * s);
+}
+float weigh(vec4 w, float p0, float m0, float p1, float m1) { return w.x * p0 + w.y * m0 + w.z * p1 + w.w * m1; }
+vec2 weigh(vec4 w, vec2 p0, vec2 m0, vec2 p1, vec2 m1) { return w.x * p0 + w.y * m0 + w.z * p1 + w.w * m1; }
+vec4 weigh(vec4 w, vec4 p0, vec4 m0, vec4 p1, vec4 m1) { return w.x * p0 + w.y * m0 + w.z * p1 + w.w * m1; }
+
 vec4 hermite_step(vec4 p0, vec4 p1, vec4 m0, vec4 m1, float s, int axis) {
-    float s2 = s * s, s3 = s2 * s;
-    float h00 = 2.0 * s3 - 3.0 * s2 + 1.0, h10 = s3 - 2.0 * s2 + s;
-    float h01 = -2.0 * s3 + 3.0 * s2, h11 = s3 - s2;
-    vec4 r = h00 * p0 + h10 * m0 + h01 * p1 + h11 * m1;
-    float d00 = 6.0 * s2 - 6.0 * s, d10 = 3.0 * s2 - 4.0 * s + 1.0;
-    float d01 = -6.0 * s2 + 6.0 * s, d11 = 3.0 * s2 - 2.0 * s;
-    r[1 + axis] = d00 * p0.x + d10 * m0.x + d01 * p1.x + d11 * m1.x;
+    vec4 r = weigh(hermite_weights(s), p0, m0, p1, m1);
+    r[1 + axis] = weigh(hermite_slopes(s), p0.x, m0.x, p1.x, m1.x);
     return r;
 }
 
@@ -107,19 +115,6 @@ struct ValueCell {
     Cell cell;            // tricubic and trilinear-normals: they evaluate from the corners
     float h;
 };
-
-// The cubic Hermite weights of p0, m0, p1, m1 at s, and their derivatives in s.
-vec4 hermite_weights(float s) {
-    float s2 = s * s;
-    return vec4(1.0 + s2 * (2.0 * s - 3.0), s + s2 * (s - 2.0), s2 * (3.0 - 2.0 * s), s2 * (s - 1.0));
-}
-vec4 hermite_slopes(float s) {
-    float s2 = s * s;
-    return vec4(6.0 * s2 - 6.0 * s, 3.0 * s2 - 4.0 * s + 1.0, -6.0 * s2 + 6.0 * s, 3.0 * s2 - 2.0 * s);
-}
-float weigh(vec4 w, float p0, float m0, float p1, float m1) { return w.x * p0 + w.y * m0 + w.z * p1 + w.w * m1; }
-vec2 weigh(vec4 w, vec2 p0, vec2 m0, vec2 p1, vec2 m1) { return w.x * p0 + w.y * m0 + w.z * p1 + w.w * m1; }
-vec4 weigh(vec4 w, vec4 p0, vec4 m0, vec4 p1, vec4 m1) { return w.x * p0 + w.y * m0 + w.z * p1 + w.w * m1; }
 
 ValueCell value_cell(Cell c, float h) {
     ValueCell r;
