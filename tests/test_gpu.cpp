@@ -3,7 +3,6 @@
 // in real cells, and a traced bunny matches exact ray casting of the mesh.
 #include <cmath>
 #include <cstdio>
-#include <optional>
 #include <random>
 
 #include <gtest/gtest.h>
@@ -35,6 +34,23 @@ Adf build_mesh_adf(const std::string& name, Mode mode, int level, double error, 
     EXPECT_TRUE(adf.ok()) << adf.message();
     if (keep) *keep = std::move(oracle.value());
     return std::move(adf.value());
+}
+
+// Renders `adf` offscreen from orbit:30,20,1.6 and compares it with exact ray casting of `mesh`.
+Result<FrameComparison> render_against_exact(Context& context, OffscreenRenderer& renderer, const Adf& adf,
+                                             const Mesh& mesh, int size) {
+    const Camera camera = orbit_camera(*parse_orbit("orbit:30,20,1.6"), adf.bbox_min, adf.bbox_max);
+    auto gpu = upload_adf(context, adf);
+    if (!gpu) return gpu.error();
+    GpuAdf gpu_adf = gpu.value();
+    auto frame = renderer.render(gpu_adf, camera, TraceOptions{});
+    destroy_gpu_adf(context, gpu_adf);
+    if (!frame) return frame.error();
+    auto caster = ExactRayCaster::create(mesh);
+    if (!caster) return caster.error();
+    auto exact = render_exact(*caster.value(), camera, size, size);
+    if (!exact) return exact.error();
+    return compare_frames(frame.value(), exact.value(), glm::length(adf.bbox_max - adf.bbox_min));
 }
 
 // Random points strictly inside random surface leaves (away from faces, where the float
@@ -177,30 +193,13 @@ TEST(Gpu, EverySchemeAndGradientFormatRendersLikeExactRayCasting) {
         Gradients gradients;
         double normal_mean_degrees;  // what the scheme's normals can reach at level 7
     };
-    std::unique_ptr<DistanceOracle> oracle;
-    std::unique_ptr<ExactRayCaster> caster;
-    std::optional<Frame> exact;
     for (Variant variant : {Variant{Mode::trilinear, Gradients::oct16, 5.0}, Variant{Mode::trilinear_normals, Gradients::oct16, 5.0},
                             Variant{Mode::pseudo_tricubic, Gradients::oct16, 4.5}, Variant{Mode::pseudo_tricubic, Gradients::fp16, 4.5},
                             Variant{Mode::tricubic, Gradients::oct16, 4.5}, Variant{Mode::tricubic, Gradients::fp16, 4.5}}) {
+        std::unique_ptr<DistanceOracle> oracle;
         const Adf adf = build_mesh_adf("bunny", variant.mode, 7, 1e-3, &oracle, variant.gradients);
-        const Camera camera = orbit_camera(*parse_orbit("orbit:30,20,1.6"), adf.bbox_min, adf.bbox_max);
-        if (!exact) {
-            auto made = ExactRayCaster::create(oracle->mesh());
-            ASSERT_TRUE(made.ok()) << made.message();
-            caster = std::move(made.value());
-            auto rendered = render_exact(*caster, camera, size, size);
-            ASSERT_TRUE(rendered.ok()) << rendered.message();
-            exact = std::move(rendered.value());
-        }
-        auto gpu = upload_adf(*context, adf);
-        ASSERT_TRUE(gpu.ok()) << gpu.message();
-        GpuAdf gpu_adf = gpu.value();
-        auto frame = renderer.value()->render(gpu_adf, camera, TraceOptions{});
-        destroy_gpu_adf(*context, gpu_adf);
-        ASSERT_TRUE(frame.ok()) << frame.message();
-        auto c = compare_frames(frame.value(), *exact, glm::length(adf.bbox_max - adf.bbox_min));
-        ASSERT_TRUE(c.ok()) << c.message();
+        auto c = render_against_exact(*context, *renderer.value(), adf, oracle->mesh(), size);
+        ASSERT_TRUE(c.ok()) << to_string(variant.mode) << ": " << c.message();
         std::printf("%-18s %s: hit/miss %.3g, depth p99 %.3g, normal mean %.2f deg\n", to_string(variant.mode),
                     to_string(variant.gradients), c->hit_miss_disagreement, c->depth_error_p99, c->normal_angle_mean);
         EXPECT_LT(c->hit_miss_disagreement, 2e-3) << to_string(variant.mode);
@@ -225,19 +224,8 @@ TEST(Gpu, EverySharedMeshBuildsAndRenders) {
     for (const char* name : {"bunny", "teapot", "fandisk", "turbine", "duck", "suzanne", "knot", "2CylinderEngine"}) {
         std::unique_ptr<DistanceOracle> oracle;
         const Adf adf = build_mesh_adf(name, Mode::pseudo_tricubic, 6, 2e-3, &oracle);
-        auto gpu = upload_adf(*context, adf);
-        ASSERT_TRUE(gpu.ok()) << name << ": " << gpu.message();
-        GpuAdf gpu_adf = gpu.value();
-        const Camera camera = orbit_camera(*parse_orbit("orbit:30,20,1.6"), adf.bbox_min, adf.bbox_max);
-        auto frame = renderer.value()->render(gpu_adf, camera, TraceOptions{});
-        destroy_gpu_adf(*context, gpu_adf);
-        ASSERT_TRUE(frame.ok()) << name << ": " << frame.message();
-        auto caster = ExactRayCaster::create(oracle->mesh());
-        ASSERT_TRUE(caster.ok());
-        auto exact = render_exact(*caster.value(), camera, size, size);
-        ASSERT_TRUE(exact.ok());
-        auto c = compare_frames(frame.value(), exact.value(), glm::length(adf.bbox_max - adf.bbox_min));
-        ASSERT_TRUE(c.ok());
+        auto c = render_against_exact(*context, *renderer.value(), adf, oracle->mesh(), size);
+        ASSERT_TRUE(c.ok()) << name << ": " << c.message();
         std::printf("%-16s %7zu cells: hit/miss %.3g, depth p99 %.3g, normal mean %.2f deg\n", name, adf.nodes.size(),
                     c->hit_miss_disagreement, c->depth_error_p99, c->normal_angle_mean);
         EXPECT_GT(c->both_hit, std::size_t(size * size / 20)) << name;
