@@ -158,6 +158,13 @@ float tricubic_value(Cell c, vec3 uvw, float h) {
     return weigh(ww, Fk.x, h * Gzk.x, Fk.y, h * Gzk.y);
 }
 
+// Pseudo-tricubic's x-edges at u: their values, and the tangents h fy, h fz along them.
+vec4 x_edges(ValueCell c, float u, out vec4 Gy, out vec4 Gz) {
+    Gy = c.gy + u * c.dgy;
+    Gz = c.gz + u * c.dgz;
+    return (c.c0 + u * c.c1) + (u * u) * (c.c2 + u * c.c3);  // Estrin's scheme: see cell_value()
+}
+
 // The reconstruction's value at uvw in [0,1]^3 (a little outside is fine: the cubics extend).
 float cell_value(ValueCell c, vec3 uvw) {
     if (MODE == MODE_TRICUBIC) return tricubic_value(c.cell, uvw, c.h);
@@ -173,8 +180,8 @@ float cell_value(ValueCell c, vec3 uvw) {
     // values of the step before come in last, after the weights and tangents that do not wait
     // for them. This took 2-3% off the pseudo-tricubic frame; Horner's form, with one more
     // dependent operation, took 3% off the instructions but nothing off the time.
-    vec4 F = (c.c0 + u * c.c1) + (u * u) * (c.c2 + u * c.c3);
-    vec4 Gy = c.gy + u * c.dgy, Gz = c.gz + u * c.dgz;
+    vec4 Gy, Gz;
+    vec4 F = x_edges(c, u, Gy, Gz);
     vec4 wv = hermite_weights(v), ww = hermite_weights(w);
     vec2 Fk = wv.x * F.xz + (wv.z * F.yw + (wv.y * Gy.xz + wv.w * Gy.yw));
     vec2 Gzk = Gz.xz + (Gz.yw - Gz.xz) * v;
@@ -193,9 +200,9 @@ vec4 cell_field(ValueCell c, vec3 uvw) {
         vec2 Fk = F.xz + (F.yw - F.xz) * v, Fku = c.c1.xz + (c.c1.yw - c.c1.xz) * v, Fkv = F.yw - F.xz;
         return vec4(Fk.x + (Fk.y - Fk.x) * w, Fku.x + (Fku.y - Fku.x) * w, Fkv.x + (Fkv.y - Fkv.x) * w, Fk.y - Fk.x);
     }
-    vec4 F = (c.c0 + u * c.c1) + (u * u) * (c.c2 + u * c.c3);
+    vec4 Gy, Gz;
+    vec4 F = x_edges(c, u, Gy, Gz);
     vec4 Fu = c.c1 + u * (2.0 * c.c2 + 3.0 * u * c.c3);
-    vec4 Gy = c.gy + u * c.dgy, Gz = c.gz + u * c.dgz;
     vec4 wv = hermite_weights(v), sv = hermite_slopes(v);
     vec2 Fk = weigh(wv, F.xz, Gy.xz, F.yw, Gy.yw);
     vec2 Fku = weigh(wv, Fu.xz, c.dgy.xz, Fu.yw, c.dgy.yw);
