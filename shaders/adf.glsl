@@ -25,7 +25,7 @@ uint bucket_word(uint i) { return texelFetch(bucket_texels, int(i)).x; }
 uint corner_word(uint i) { return texelFetch(corner_texels, int(i)).x; }
 
 struct Leaf {
-    uint type;       // KIND_SURFACE or KIND_EMPTY
+    uint type;       // KIND_SURFACE, KIND_CLEAR or KIND_EMPTY
     uint level;
     float size;      // cell side, root units
     float scale;     // 1 / size (a power of two)
@@ -55,7 +55,7 @@ Leaf find_leaf(vec3 local) {
         uint child = ((q.x >> shift) & 1u) | (((q.y >> shift) & 1u) << 1) | (((q.z >> shift) & 1u) << 2);
         uvec2 n = node_at(node);
         kind = (n.x >> (2u * child)) & 3u;
-        node = n.y + bitCount(n.x & KIND_INTERNAL_BITS & ((1u << (2u * child)) - 1u));
+        node = n.y + bitCount(internal_child_bits(n.x) & ((1u << (2u * child)) - 1u));
     }
     float scale = float(1u << level);
     Leaf r;

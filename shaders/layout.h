@@ -68,6 +68,13 @@ VKADF_CONST ENTRY_NODE_SHIFT = 6u;
 VKADF_CONST KIND_EMPTY = 0u;     // leaf the exact surface provably misses: crossed whole
 VKADF_CONST KIND_SURFACE = 1u;   // leaf with corner samples
 VKADF_CONST KIND_INTERNAL = 2u;
+// A surface leaf (corner samples stored) whose reconstruction stays above the build's max error
+// throughout the cell (cell_lower_bound in vkadf/reconstruct.h, from the corners as the GPU
+// decodes them): farther from the surface than the ADF's own error bound, it holds no hit of a
+// primary ray while the hit epsilon is at most that bound, so the tracer crosses it whole,
+// without loading its corners (a larger epsilon traces it as a surface leaf). Everything that
+// reads distances (probe, shadows, occlusion) uses its corners as a surface leaf's.
+VKADF_CONST KIND_CLEAR = 3u;
 VKADF_CONST KIND_INTERNAL_BITS = 0xAAAAu;  // the high bit of every child's kind
 
 struct AdfHeader {
@@ -125,6 +132,11 @@ VKADF_FN uint slot_halves(uint mode, uint gradients) {
 VKADF_FN uint corner_texel_uints(uint mode, uint gradients) {
     return mode != MODE_TRILINEAR && mode != MODE_TRICUBIC && gradients == GRADIENTS_FP16 ? 2u : 1u;
 }
+
+// Of a node's 8 child kinds (node.x), one bit (the high bit of the kind) per child that is
+// KIND_INTERNAL (binary 10; KIND_CLEAR is 11): counted below child c, they say which of the
+// node's internal children child c is.
+VKADF_FN uint internal_child_bits(uint kinds) { return kinds & ~(kinds << 1u) & KIND_INTERNAL_BITS; }
 
 // lowbias32 (Chris Wellons' hash-prospector): a bijection on 32 bits with low bias.
 VKADF_FN uint hash_mix(uint x) {
@@ -227,6 +239,7 @@ VKADF_CONST OUTPUT_HW_DEPTH = 8u;
 // Shading flags, in the same byte as the output flags.
 VKADF_CONST SHADE_SOFT_SHADOWS = 16u;       // shadows of the key light traced through the ADF
 VKADF_CONST SHADE_AMBIENT_OCCLUSION = 32u;  // occlusion from distances along the normal
+VKADF_CONST TRACE_CROSS_CLEAR = 64u;        // primary rays cross clear leaves whole (KIND_CLEAR)
 
 // Push constants of trace.comp (exactly 128 bytes, the guaranteed minimum). The tracer works
 // in root units of the ADF's own space: the host side folds the camera, the model transform

@@ -90,8 +90,12 @@ Hit trace(vec3 o, vec3 d) {
     const float secant_band = uintBitsToFloat(header_hash().w);  // the build's max error
     float t_prev = t, f_prev = 1.0, f_hit = 0.0;
     ValueCell value;
+    // Clear leaves (layout.h) hold no hit while the hit epsilon is at most the max error their
+    // bound was taken against; a larger epsilon traces them as surface leaves.
+    const bool cross_clear = (params.size.w & TRACE_CROSS_CLEAR) != 0u && eps <= secant_band;
+    const uint crossed_kind = cross_clear ? KIND_CLEAR : KIND_EMPTY;
 
-    // The walk: cross empty leaves with descents alone, then sphere-trace one surface leaf
+    // The walk: cross empty and clear leaves with descents alone, then sphere-trace one surface leaf
     // with its corners loaded once; again, until a hit or the ray leaves the root cube. The
     // crossing is a loop of its own because lavapipe runs a loop's body for all 8 lanes of a
     // SIMD group while any lane needs it: a lane in empty space must not make the group load
@@ -100,13 +104,13 @@ Hit trace(vec3 o, vec3 d) {
     h.cells++;
     uint crossed = 0u;
     for (uint iteration = 0u; iteration < 4u * max_steps && h.steps < max_steps; ++iteration) {
-        for (; crossed < 4u * max_steps && leaf.type != KIND_SURFACE; ++crossed) {
+        for (; crossed < 4u * max_steps && (leaf.type == KIND_EMPTY || leaf.type == crossed_kind); ++crossed) {
             t = cell_exit(leaf, o, inv) + nudge;
             if (t > t_leave) return h;
             leaf = find_leaf(o + t * d);
             h.cells++;
         }
-        if (leaf.type != KIND_SURFACE) return h;
+        if (leaf.type == KIND_EMPTY || leaf.type == crossed_kind) return h;
         float t_exit = cell_exit(leaf, o, inv);
         value = value_cell(load_cell(leaf), leaf.size);
         // The cell's coordinates are linear in t: one multiply-add per step. No clamp: the
@@ -158,7 +162,7 @@ float field_value(vec3 local) {
     local = clamp(local, vec3(0.0), vec3(1.0));
     Leaf leaf = find_leaf(local);
     // Empty leaves have no corners on the GPU; the surface is at least half a cell away.
-    if (leaf.type != KIND_SURFACE) return 0.5 * leaf.size;
+    if (leaf.type == KIND_EMPTY) return 0.5 * leaf.size;
     return cell_value(value_cell(load_cell(leaf), leaf.size), cell_uvw(leaf, local));
 }
 
@@ -183,7 +187,7 @@ float soft_shadow(vec3 p, vec3 l, float start) {
             t_exit = cell_exit(leaf, p, inv);
             loaded = false;
         }
-        if (leaf.type != KIND_SURFACE) {
+        if (leaf.type == KIND_EMPTY) {
             t = t_exit + 1e-6;
             continue;
         }

@@ -235,3 +235,65 @@ TEST(Gpu, EverySharedMeshBuildsAndRenders) {
     tracer.value().reset();
     test::expect_validation_clean(*context);
 }
+
+// Crossing the clear leaves whole (TraceOptions::cross_clear_leaves, layout.h KIND_CLEAR)
+// changes no hit: the same pixels hit, at the same depth up to the secant step's rounding, in
+// fewer steps. With a hit epsilon above the max error the clear leaves are traced as surface
+// leaves whatever the option says: the frames are then identical bit for bit.
+TEST(Gpu, CrossingClearLeavesChangesNoHit) {
+    auto mesh = load_gltf(test::sample_mesh());
+    ASSERT_TRUE(mesh.ok()) << mesh.message();
+    auto oracle = DistanceOracle::create(mesh.value());
+    ASSERT_TRUE(oracle.ok()) << oracle.message();
+    auto context = test::validated_context();
+    ASSERT_TRUE(context);
+    auto tracer = Tracer::create(*context);
+    ASSERT_TRUE(tracer.ok()) << tracer.message();
+    const int size = 160;
+    auto renderer = OffscreenRenderer::create(*context, *tracer.value(), size, size);
+    ASSERT_TRUE(renderer.ok()) << renderer.message();
+    for (Mode mode : {Mode::trilinear, Mode::pseudo_tricubic}) {
+        BuildParams params;
+        params.mode = mode;
+        params.max_level = 7;
+        auto adf = build_adf(*oracle.value(), params);
+        ASSERT_TRUE(adf.ok()) << adf.message();
+        ASSERT_GT(gpu_footprint(adf.value()).clear_leaves, 0u);
+        auto gpu = upload_adf(*context, adf.value());
+        ASSERT_TRUE(gpu.ok()) << gpu.message();
+        GpuAdf gpu_adf = gpu.value();
+        const double diag = glm::length(adf->bbox_max - adf->bbox_min);
+        std::uint64_t steps[2] = {0, 0};
+        for (float epsilon : {2e-5f, 2e-3f}) {
+            Frame frames[2];
+            for (int cross = 0; cross < 2; ++cross) {
+                TraceOptions options;
+                options.hit_epsilon = epsilon;
+                options.stats = true;
+                options.cross_clear_leaves = cross == 1;
+                Camera camera = orbit_camera(*parse_orbit("orbit:30,20,1.6"), adf->bbox_min, adf->bbox_max);
+                auto frame = renderer.value()->render(gpu_adf, camera, options);
+                ASSERT_TRUE(frame.ok()) << frame.message();
+                frames[cross] = std::move(frame.value());
+                if (epsilon < 1e-4f)
+                    for (std::uint32_t s : frames[cross].stats) steps[cross] += s & 0xFFFFu;
+            }
+            if (epsilon > adf->max_error) {
+                EXPECT_EQ(frames[0].depth, frames[1].depth) << to_string(mode) << ": clear leaves traced either way";
+                continue;
+            }
+            auto c = compare_frames(frames[1], frames[0], diag);
+            ASSERT_TRUE(c.ok()) << c.message();
+            std::printf("%s: crossing clear leaves, hit/miss %.3g, depth p99 %.3g of the diagonal, normals %.3g deg; "
+                        "%llu steps against %llu\n",
+                        to_string(mode), c->hit_miss_disagreement, c->depth_error_p99, c->normal_angle_mean,
+                        (unsigned long long)steps[1], (unsigned long long)steps[0]);
+            EXPECT_EQ(c->hit_miss_disagreement, 0.0) << to_string(mode);
+            EXPECT_LT(c->depth_error_p99, 1e-5) << to_string(mode);
+            EXPECT_LT(steps[1], steps[0]) << to_string(mode);
+        }
+        destroy_gpu_adf(*context, gpu_adf);
+    }
+    renderer.value().reset();
+    test::expect_validation_clean(*context);
+}

@@ -13,6 +13,8 @@
 #include "shaders/layout.h"
 #include "support.h"
 #include "vkadf/adf.h"
+#include "vkadf/distance.h"
+#include "vkadf/mesh.h"
 #include "vkadf/reconstruct.h"
 
 namespace vkadf {
@@ -32,8 +34,24 @@ Adf build_sphere(Mode mode, int level, double error, bool surface = true, Gradie
     return std::move(adf.value());
 }
 
-std::uint32_t gpu_kind(std::uint32_t node_type) {
-    return node_type == layout::NODE_LEAF_SURFACE ? layout::KIND_SURFACE : layout::KIND_EMPTY;
+// The GPU kind a reference leaf may have: a surface leaf is a surface or a clear leaf there.
+bool same_kind(std::uint32_t node_type, std::uint32_t gpu_kind) {
+    if (node_type == layout::NODE_LEAF_SURFACE) return gpu_kind == layout::KIND_SURFACE || gpu_kind == layout::KIND_CLEAR;
+    return gpu_kind == layout::KIND_EMPTY;
+}
+
+Adf build_bunny(Mode mode, int level, Gradients gradients) {
+    auto mesh = load_gltf(test::sample_mesh());
+    EXPECT_TRUE(mesh.ok()) << mesh.message();
+    auto oracle = DistanceOracle::create(mesh.value());
+    EXPECT_TRUE(oracle.ok()) << oracle.message();
+    BuildParams params;
+    params.mode = mode;
+    params.max_level = level;
+    params.gradients = gradients;
+    auto adf = build_adf(*oracle.value(), params);
+    EXPECT_TRUE(adf.ok()) << adf.message();
+    return std::move(adf.value());
 }
 
 }  // namespace
@@ -53,10 +71,75 @@ TEST(GpuLayout, TheLeaflessOctreeFindsTheSameLeafEverywhere) {
             const glm::vec3 local(u(rng), u(rng), u(rng));
             const LeafLookup a = find_leaf(adf, local);
             const GpuLeaf b = gpu_find_leaf(*gpu, local);
-            ASSERT_EQ(b.kind, gpu_kind(a.type));
+            ASSERT_TRUE(same_kind(a.type, b.kind)) << a.type << " on the GPU as " << b.kind;
             ASSERT_EQ(int(b.level), a.level);
             ASSERT_EQ(b.cell, a.cell);
         }
+    }
+}
+
+// Clear leaves (layout.h: KIND_CLEAR) are crossed whole by the tracer, so their reconstruction,
+// from the corners as the GPU decodes them, must stay above the max error everywhere in the
+// cell; and they must be worth having: a share of the bunny's surface leaves at the defaults.
+TEST(GpuLayout, ClearLeavesStayAboveTheMaxError) {
+    struct Variant {
+        Mode mode;
+        Gradients gradients;
+    };
+    for (Variant variant : {Variant{Mode::trilinear, Gradients::oct16}, Variant{Mode::pseudo_tricubic, Gradients::oct16},
+                            Variant{Mode::pseudo_tricubic, Gradients::fp16}, Variant{Mode::trilinear_normals, Gradients::oct16},
+                            Variant{Mode::tricubic, Gradients::oct16}}) {
+        const Adf adf = build_bunny(variant.mode, 7, variant.gradients);
+        auto gpu = encode_gpu_layout(adf);
+        ASSERT_TRUE(gpu.ok()) << gpu.message();
+        ASSERT_TRUE(validate(*gpu).ok()) << validate(*gpu).message();
+        std::mt19937 rng(17);
+        std::uniform_real_distribution<float> u(0.0f, 1.0f);
+        std::size_t surface_leaves = 0, clear_leaves = 0, samples = 0;
+        double least = HUGE_VAL;  // over the clear leaves, relative to the max error
+        // Every surface leaf, found on the GPU by a point well inside it.
+        std::vector<std::pair<std::uint32_t, std::uint32_t>> stack{{0u, 0u}};  // node, level
+        std::vector<glm::uvec3> cells{glm::uvec3(0)};
+        while (!stack.empty()) {
+            const auto [node, level] = stack.back();
+            stack.pop_back();
+            const glm::uvec3 cell = cells.back();
+            cells.pop_back();
+            const std::uint32_t word = adf.nodes[node], type = word >> layout::NODE_TYPE_SHIFT;
+            if (type == layout::NODE_INTERNAL) {
+                for (std::uint32_t c = 0; c < 8; ++c) {
+                    stack.push_back({(word & layout::NODE_PAYLOAD_MASK) + c, level + 1});
+                    cells.push_back(2u * cell + glm::uvec3(c & 1u, (c >> 1) & 1u, (c >> 2) & 1u));
+                }
+                continue;
+            }
+            if (type != layout::NODE_LEAF_SURFACE) continue;
+            ++surface_leaves;
+            const float size = 1.0f / float(1u << level);
+            const glm::vec3 origin = glm::vec3(cell) * size;
+            const GpuLeaf found = gpu_find_leaf(*gpu, origin + 0.5f * size);
+            ASSERT_TRUE(found.kind == layout::KIND_SURFACE || found.kind == layout::KIND_CLEAR);
+            if (found.kind != layout::KIND_CLEAR) continue;
+            ++clear_leaves;
+            const CellSamples corners = cell_samples(adf, word & layout::NODE_PAYLOAD_MASK);
+            for (int i = 0; i < 64; ++i, ++samples) {
+                const float value = reconstruct_value(adf.mode, corners, glm::vec3(u(rng), u(rng), u(rng)), size);
+                least = std::min(least, double(value) / adf.max_error);
+            }
+            for (int c = 0; c < 8; ++c) {
+                const float value = reconstruct_value(adf.mode, corners, glm::vec3(c & 1, (c >> 1) & 1, c >> 2), size);
+                least = std::min(least, double(value) / adf.max_error);
+            }
+        }
+        EXPECT_EQ(clear_leaves, gpu->clear_leaves) << to_string(variant.mode);
+        std::printf("bunny level 7, %s (%s): %zu of %zu surface leaves clear; least value in them %.4f x the max error\n",
+                    to_string(variant.mode), to_string(variant.gradients), clear_leaves, surface_leaves, least);
+        if (variant.mode == Mode::tricubic) {
+            EXPECT_EQ(clear_leaves, 0u) << "tricubic has no bound";
+            continue;
+        }
+        EXPECT_GT(clear_leaves, surface_leaves / 50) << to_string(variant.mode);
+        EXPECT_GT(least, 1.0) << to_string(variant.mode);
     }
 }
 

@@ -233,3 +233,49 @@ TEST(Reconstruct, EighthSphereCellOrdersTheSchemes) {
     EXPECT_LT(worst[1], 0.05);
     EXPECT_LT(worst[2], 0.02);
 }
+
+// The bound the GPU layout marks clear leaves with (KIND_CLEAR): never above the reconstruction
+// anywhere in the cell, the least corner for the trilinear distance, and exact on a plane's
+// distance (whose Bernstein net lies on the plane), where pseudo-tricubic reproduces the field.
+TEST(Reconstruct, CellLowerBoundNeverExceedsTheReconstruction) {
+    std::mt19937 rng(5);
+    std::uniform_real_distribution<float> value(-1.0f, 1.0f);
+    std::normal_distribution<float> normal(0.0f, 1.0f);
+    for (Mode mode : {Mode::trilinear, Mode::pseudo_tricubic, Mode::trilinear_normals}) {
+        double closest = HUGE_VAL;  // the least gap between the reconstruction and the bound
+        for (int trial = 0; trial < 400; ++trial) {
+            const float h = trial % 2 ? 0.25f : 1.0f / 256.0f;
+            CellSamples cell;
+            for (int c = 0; c < 8; ++c) {
+                cell.f[c] = h * (0.5f + 1.5f * value(rng));  // distances of a cell near a surface
+                cell.g[c] = glm::normalize(glm::vec3(normal(rng), normal(rng), normal(rng)));
+            }
+            const double bound = cell_lower_bound(mode, cell, h);
+            float least_corner = cell.f[0];
+            for (float f : cell.f) least_corner = std::min(least_corner, f);
+            if (mode != Mode::pseudo_tricubic) ASSERT_EQ(bound, double(least_corner)) << to_string(mode);
+            ASSERT_LE(bound, double(least_corner)) << to_string(mode);
+            for (int z = 0; z <= 8; ++z)
+                for (int y = 0; y <= 8; ++y)
+                    for (int x = 0; x <= 8; ++x) {
+                        const float v = reconstruct_value(mode, cell, glm::vec3(x, y, z) / 8.0f, h);
+                        closest = std::min(closest, double(v) - bound);
+                        ASSERT_GE(double(v), bound - 1e-6 * h) << to_string(mode) << " trial " << trial;
+                    }
+        }
+        std::printf("%s: least gap between reconstruction and bound over 400 random cells: %.3g\n", to_string(mode),
+                    closest);
+    }
+    // A plane's distance: pseudo-tricubic's bound is its least corner, the true minimum.
+    const glm::vec3 n = glm::normalize(glm::vec3(0.3f, -0.5f, 0.8f));
+    CellSamples plane;
+    for (int c = 0; c < 8; ++c) {
+        const glm::vec3 p(c & 1, (c >> 1) & 1, c >> 2);
+        plane.f[c] = 0.7f + 0.1f * glm::dot(n, p);
+        plane.g[c] = n;
+    }
+    float least = plane.f[0];
+    for (float f : plane.f) least = std::min(least, f);
+    EXPECT_NEAR(cell_lower_bound(Mode::pseudo_tricubic, plane, 0.1f), least, 1e-6);
+    EXPECT_EQ(cell_lower_bound(Mode::tricubic, plane, 0.1f), -HUGE_VAL) << "tricubic: not computed";
+}

@@ -239,7 +239,7 @@ Json adf_json(const Adf& adf) {
     j["bytes"] = gpu.bytes();
     j["bytes_per_corner"] = bytes_per_corner(adf.mode, adf.gradients);
     j["gpu"] = {{"node_bytes", gpu.node_bytes}, {"hash_bytes", gpu.hash_bytes}, {"corner_bytes", gpu.corner_bytes},
-                {"surface_corners", gpu.corners}, {"slots", gpu.slots}};
+                {"surface_corners", gpu.corners}, {"slots", gpu.slots}, {"clear_leaves", gpu.clear_leaves}};
     j["root_min"] = {adf.root_min.x, adf.root_min.y, adf.root_min.z};
     j["root_size"] = adf.root_size;
     j["bbox_min"] = {adf.bbox_min.x, adf.bbox_min.y, adf.bbox_min.z};

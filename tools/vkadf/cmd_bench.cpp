@@ -29,7 +29,7 @@ int cmd_bench(int argc, char** argv) {
     OptionSpec spec;
     spec.with_value = {"--size", "--frames", "--warmup", "--modes", "--camera", "--orbit-sweep", "--json", "--fov",
                        "--max-steps", "--hit-epsilon"};
-    spec.flags = {"--validation", "--effects", "--no-cull"};
+    spec.flags = {"--validation", "--effects", "--no-cull", "--no-clear"};
     add_build_options(spec);
     spec.with_value.erase("--mode");
     auto parsed = parse_args(argc, argv, 2, spec, "bench");
@@ -56,6 +56,8 @@ int cmd_bench(int argc, char** argv) {
                     "  --effects           also time each input with soft shadows and ambient occlusion\n"
                     "  --no-cull           also time each input with every tile traced (tile culling off:\n"
                     "                      the same image, the cost of rays that cannot reach the model)\n"
+                    "  --no-clear          also time each input with its clear leaves sphere-traced (the\n"
+                    "                      same hits; what crossing them whole saves)\n"
                     "  --json OUT.json     also write the results as JSON\n"
                     "build options, when IN is a mesh (--mode is replaced by --modes):\n%s",
                     kBuildOptionsHelp);
@@ -101,6 +103,7 @@ int cmd_bench(int argc, char** argv) {
         LoadedAdf loaded;
         bool effects = false;
         bool cull = true;
+        bool cross_clear = true;
     };
     std::vector<Input> inputs;
     for (const std::string& path : args.positional) {
@@ -134,6 +137,15 @@ int cmd_bench(int argc, char** argv) {
         const std::size_t culled = inputs.size();
         for (std::size_t i = 0; i < culled; ++i)
             inputs.push_back({inputs[i].label + " no-cull", inputs[i].loaded, inputs[i].effects, false});
+    }
+    if (args.has("--no-clear")) {
+        const std::size_t crossing = inputs.size();
+        for (std::size_t i = 0; i < crossing; ++i) {
+            Input traced = inputs[i];
+            traced.label += " no-clear";
+            traced.cross_clear = false;
+            inputs.push_back(std::move(traced));
+        }
     }
 
     auto context = make_context(args);
@@ -192,6 +204,7 @@ int cmd_bench(int argc, char** argv) {
             option.soft_shadows = inputs[k].effects;
             option.ambient_occlusion = inputs[k].effects;
             option.cull_tiles = inputs[k].cull;
+            option.cross_clear_leaves = inputs[k].cross_clear;
             // Statistics from one read-back frame; timings from frames that only render.
             Run& run = runs[k];
             auto frame = run.renderer->render(run.gpu, cameras[k], option, nullptr, true);
@@ -250,6 +263,7 @@ int cmd_bench(int argc, char** argv) {
         Json j = adf_json(adf);
         j["mode"] = label;
         j["tile_culling"] = inputs[k].cull;
+        j["cross_clear_leaves"] = inputs[k].cross_clear;
         j["width"] = size.x;
         j["height"] = size.y;
         j["frames"] = gpu_ms.size();

@@ -77,6 +77,7 @@ struct GpuFootprint {
     std::size_t corner_bytes = 0;  // the slots
     std::size_t corners = 0;       // corners of surface leaves (distinct positions)
     std::size_t slots = 0;
+    std::size_t clear_leaves = 0;  // surface leaves the tracer crosses whole (shaders/layout.h: KIND_CLEAR)
     std::size_t bytes() const { return node_bytes + hash_bytes + corner_bytes; }
 };
 GpuFootprint gpu_footprint(const Adf& adf);

@@ -49,6 +49,10 @@ struct TraceOptions {
     // (its occupied level-5 cells, projected); the others are written as misses at a fraction
     // of the cost. Off: one dispatch traces every tile (the same image, bit for bit).
     bool cull_tiles = true;
+    // Cross the clear leaves whole (shaders/layout.h: surface leaves whose reconstruction stays
+    // above the build's max error, so that they hold no hit while hit_epsilon is at most that).
+    // Off: they are sphere-traced like any surface leaf (the same hits, for measuring the saving).
+    bool cross_clear_leaves = true;
     // Optional per-stage GPU timestamps, for profiling: record() writes kTraceTimestamps
     // timestamps (vkCmdWriteTimestamp, BOTTOM_OF_PIPE) into this pool from first_timestamp
     // on: before the tile-list update, after it, after the traced tiles, after the misses.

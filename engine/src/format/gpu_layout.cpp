@@ -9,6 +9,7 @@
 #include "format/gpu_layout.h"
 
 #include <algorithm>
+#include <cmath>
 #include <cstring>
 #include <limits>
 #include <numeric>
@@ -17,6 +18,7 @@
 #include <glm/gtc/packing.hpp>
 
 #include "util/key_table.h"
+#include "vkadf/reconstruct.h"
 
 namespace vkadf {
 
@@ -194,12 +196,40 @@ Result<GpuLayout> encode_gpu_layout(const Adf& adf) {
             cell[first + c] = 2u * cell[i] + glm::uvec3(c & 1u, (c >> 1) & 1u, (c >> 2) & 1u);
         }
     }
+    // Which surface leaves are clear (layout.h: KIND_CLEAR): their bound, from the corners as the
+    // GPU decodes them, above the max error (the float the header holds, which the tracer compares
+    // its hit epsilon with), by more than the float rounding of the GPU's evaluation.
+    const float max_error = float(std::clamp(adf.max_error, double(std::numeric_limits<float>::min()), 1.0));
+    const std::uint32_t per_corner = values_per_corner(adf.mode);
+    std::vector<std::uint8_t> clear(count, 0);
+    for (std::size_t i = 0; i < count; ++i) {
+        const std::uint32_t word = adf.nodes[i];
+        if (kind_of(word) != L::KIND_SURFACE || adf.mode == Mode::tricubic) continue;
+        CellSamples samples = cell_samples(adf, word & L::NODE_PAYLOAD_MASK);
+        double largest = 0.0;
+        for (int c = 0; c < 8; ++c) {
+            float v[8] = {samples.f[c], samples.g[c].x, samples.g[c].y, samples.g[c].z};
+            quantize_corner(adf.mode, adf.gradients, v);
+            samples.f[c] = v[0];
+            samples.g[c] = glm::vec3(v[1], v[2], v[3]);
+            largest = std::max(largest, double(std::fabs(v[0])));
+        }
+        const float h = 1.0f / float(1u << level[i]);
+        const double rounding = 1e-5 * (largest + h);
+        clear[i] = cell_lower_bound(adf.mode, samples, h) > double(max_error) + rounding;
+    }
+    auto gpu_kind = [&](std::size_t i) {
+        const std::uint32_t kind = kind_of(adf.nodes[i]);
+        return kind == L::KIND_SURFACE && clear[i] ? L::KIND_CLEAR : kind;
+    };
+    gpu.clear_leaves = std::size_t(std::count(clear.begin(), clear.end(), std::uint8_t(1)));
+
     // The entry grid: every cell of ENTRY_LEVEL gets the internal node at that cell, or the leaf
     // (of that level or coarser) that covers it.
     constexpr std::uint32_t S = L::ENTRY_LEVEL, side = L::ENTRY_SIDE;
     gpu.entries.assign(L::ENTRY_CELLS, 0u);
     for (std::size_t i = 0; i < count; ++i) {
-        const std::uint32_t kind = kind_of(adf.nodes[i]);
+        const std::uint32_t kind = gpu_kind(i);
         if (level[i] > S || (kind == L::KIND_INTERNAL && level[i] < S)) continue;
         const std::uint32_t entry = kind | (std::uint32_t(level[i]) << 2) |
                                     (kind == L::KIND_INTERNAL ? rank[i] << L::ENTRY_NODE_SHIFT : 0u);
@@ -218,15 +248,14 @@ Result<GpuLayout> encode_gpu_layout(const Adf& adf) {
         glm::uvec2 node(0u, 0u);
         bool any_internal = false;
         for (std::uint32_t c = 0; c < 8; ++c) {
-            const std::uint32_t kind = kind_of(adf.nodes[first + c]);
+            const std::uint32_t kind = gpu_kind(first + c);
             node.x |= kind << (2 * c);
             if (kind == L::KIND_INTERNAL && !any_internal) node.y = rank[first + c], any_internal = true;
         }
         gpu.nodes.push_back(node);
     }
 
-    // 2. The corners of surface leaves, by position on the MAX_LEVEL grid.
-    const std::uint32_t per_corner = values_per_corner(adf.mode);
+    // 2. The corners of surface leaves (clear ones too), by position on the MAX_LEVEL grid.
     std::vector<Key> keys;
     std::vector<std::uint32_t> key_corner;  // corner index of each key
     KeyTable key_index;  // packed key -> its index in keys
@@ -270,10 +299,9 @@ Result<GpuLayout> encode_gpu_layout(const Adf& adf) {
     }
     if (!found) return Error{"cannot put the ADF on the GPU: no perfect hash of its corners was found"};
 
-    gpu.header.tree = glm::uvec4(kind_of(adf.nodes[0]), internal, adf.max_level, std::uint32_t(adf.mode));
-    // The max error as a float the tracer can use: a valid ADF's may lie outside float range
-    // (1e-300 would round to 0), and above the root's side it means nothing more.
-    const float max_error = float(std::clamp(adf.max_error, double(std::numeric_limits<float>::min()), 1.0));
+    gpu.header.tree = glm::uvec4(gpu_kind(0), internal, adf.max_level, std::uint32_t(adf.mode));
+    // The max error as a float the tracer can use (computed above): a valid ADF's may lie
+    // outside float range (1e-300 would round to 0), and above the root's side it means nothing more.
     gpu.header.hash = glm::uvec4(bucket_count, slot_count, std::uint32_t(adf.gradients),
                                  glm::floatBitsToUint(max_error));
     gpu.buckets.assign((bucket_count + 1) / 2, 0u);
@@ -348,11 +376,11 @@ Status validate(const GpuLayout& gpu) {
     if (gpu.nodes.size() >= (1u << (32 - L::ENTRY_NODE_SHIFT))) return fail("too many internal nodes for the entry grid");
     for (std::uint32_t entry : gpu.entries) {
         const std::uint32_t kind = entry & 3u, level = (entry >> 2) & 15u, node = entry >> L::ENTRY_NODE_SHIFT;
-        if (kind > L::KIND_INTERNAL || level > L::ENTRY_LEVEL) return fail("an entry has an unknown kind or level");
+        if (level > L::ENTRY_LEVEL) return fail("an entry has an unknown level");
         if (kind == L::KIND_INTERNAL ? (level != L::ENTRY_LEVEL || node >= gpu.nodes.size()) : node != 0)
             return fail("an entry names a node out of range");
     }
-    if (tree.x > L::KIND_INTERNAL) return fail("unknown root kind");
+    if (tree.x > L::KIND_CLEAR) return fail("unknown root kind");
     if (tree.y != gpu.nodes.size() || (tree.x == L::KIND_INTERNAL) != (tree.y > 0))
         return fail("node count does not match the root");
     if (tree.w >= L::MODE_COUNT) return fail("unknown mode");
@@ -362,12 +390,9 @@ Status validate(const GpuLayout& gpu) {
     for (std::size_t i = 0; i < gpu.nodes.size(); ++i) {
         const glm::uvec2 node = gpu.nodes[i];
         if (node.x > 0xFFFFu) return fail("node " + std::to_string(i) + " has unknown child kinds");
+        // Every 2-bit child kind is a known one (layout.h).
         std::uint32_t internal = 0;
-        for (std::uint32_t c = 0; c < 8; ++c) {
-            const std::uint32_t kind = (node.x >> (2 * c)) & 3u;
-            if (kind > L::KIND_INTERNAL) return fail("node " + std::to_string(i) + " has an unknown child kind");
-            internal += kind == L::KIND_INTERNAL;
-        }
+        for (std::uint32_t c = 0; c < 8; ++c) internal += ((node.x >> (2 * c)) & 3u) == L::KIND_INTERNAL;
         // Children strictly after the parent, so every descent moves forward and ends.
         if (internal && (node.y <= i || std::size_t(node.y) + internal > gpu.nodes.size()))
             return fail("node " + std::to_string(i) + " has children out of order or out of range");
@@ -391,7 +416,7 @@ GpuLeaf gpu_find_leaf(const GpuLayout& gpu, glm::vec3 local) {
         const std::uint32_t child = ((q.x >> shift) & 1u) | (((q.y >> shift) & 1u) << 1) | (((q.z >> shift) & 1u) << 2);
         const glm::uvec2 n = gpu.nodes[node];
         kind = (n.x >> (2 * child)) & 3u;
-        node = n.y + std::uint32_t(__builtin_popcount(n.x & L::KIND_INTERNAL_BITS & ((1u << (2 * child)) - 1u)));
+        node = n.y + std::uint32_t(__builtin_popcount(L::internal_child_bits(n.x) & ((1u << (2 * child)) - 1u)));
     }
     return GpuLeaf{kind, level, q >> (L::MAX_LEVEL - level)};
 }

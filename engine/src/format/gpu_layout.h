@@ -1,5 +1,6 @@
 // The ADF as the GPU holds it (shaders/layout.h: "The octree on the GPU", "Corner samples"):
-// internal nodes with their children's kinds, and the corner samples of surface leaves in a
+// internal nodes with their children's kinds (surface leaves whose reconstruction provably stays
+// above the max error marked clear), and the corner samples of surface leaves in a
 // perfect hash of their positions, quantized as the GPU stores them. upload_adf sends exactly
 // these arrays; the C++ descent and lookup here are what the tests hold against the octree.
 #pragma once
@@ -21,6 +22,7 @@ struct GpuLayout {
     std::vector<std::uint32_t> buckets;  // two 16-bit seeds per word
     std::vector<std::uint32_t> corners;  // the slots
     std::size_t surface_corners = 0;     // distinct corner positions stored
+    std::size_t clear_leaves = 0;        // surface leaves marked KIND_CLEAR
 
     std::size_t node_bytes() const { return sizeof(header) + entries.size() * 4 + nodes.size() * sizeof(glm::uvec2); }
     // The node buffer as uploaded: header, entry grid, internal nodes.

@@ -21,7 +21,8 @@ std::size_t Adf::corner_count() const {
 GpuFootprint gpu_footprint(const Adf& adf) {
     auto gpu = encode_gpu_layout(adf);
     if (!gpu) return {};
-    return {gpu->node_bytes(), gpu->bucket_bytes(), gpu->corner_bytes(), gpu->surface_corners, gpu->header.hash.y};
+    return {gpu->node_bytes(), gpu->bucket_bytes(), gpu->corner_bytes(), gpu->surface_corners, gpu->header.hash.y,
+            gpu->clear_leaves};
 }
 
 std::size_t gpu_bytes(const Adf& adf) { return gpu_footprint(adf).bytes(); }

@@ -6,6 +6,10 @@
 // That gives the analytic gradient of the reconstruction with no extra bookkeeping.
 #include "vkadf/reconstruct.h"
 
+#include <algorithm>
+#include <array>
+#include <limits>
+
 #include "shaders/layout.h"
 
 namespace vkadf {
@@ -150,6 +154,45 @@ float reconstruct_value(Mode mode, const CellSamples& c, const glm::vec3& uvw, f
                                                 : hermite_value(Gz_x[0][k], Gz_x[1][k], h * Gyz_x[0][k], h * Gyz_x[1][k], v);
     }
     return linear ? lerp_value(F_y[0], F_y[1], w) : hermite_value(F_y[0], F_y[1], h * Gz_y[0], h * Gz_y[1], w);
+}
+
+namespace {
+
+// The cubic Bernstein coefficients of a line from a to b, and of the Hermite cubic with values
+// p0, p1 and tangents m0, m1 (already times the cell side) at the ends.
+std::array<double, 4> bernstein_of_line(double a, double b) { return {a, (2.0 * a + b) / 3.0, (a + 2.0 * b) / 3.0, b}; }
+std::array<double, 4> bernstein_of_hermite(double p0, double p1, double m0, double m1) {
+    return {p0, p0 + m0 / 3.0, p1 - m1 / 3.0, p1};
+}
+
+}  // namespace
+
+double cell_lower_bound(Mode mode, const CellSamples& c, float h) {
+    if (mode == Mode::tricubic) return -std::numeric_limits<double>::infinity();
+    double bound = std::numeric_limits<double>::infinity();
+    for (float f : c.f) bound = std::min(bound, double(f));
+    if (mode != Mode::pseudo_tricubic) return bound;
+    // The steps of reconstruct() on Bernstein coefficients instead of values: each coefficient
+    // of a step is a sum of coefficients of the step before, all in the same bases. Index i is
+    // the coefficient in u, l in v, m in w; edge e = j + 2k is the x-edge at (j, k).
+    std::array<double, 4> F[4], Gy[4], Gz[4];  // per edge: its value, h fy and h fz, in u
+    for (int e = 0; e < 4; ++e) {
+        const int a = 2 * e, b = 2 * e + 1;  // corners (0, j, k) and (1, j, k)
+        F[e] = bernstein_of_hermite(c.f[a], c.f[b], double(h) * c.g[a].x, double(h) * c.g[b].x);
+        Gy[e] = bernstein_of_line(double(h) * c.g[a].y, double(h) * c.g[b].y);
+        Gz[e] = bernstein_of_line(double(h) * c.g[a].z, double(h) * c.g[b].z);
+    }
+    for (int i = 0; i < 4; ++i) {
+        std::array<double, 4> Fk[2], Gzk[2];  // per k: the y-step's value and h fz, in v
+        for (int k = 0; k < 2; ++k) {
+            const int e0 = 2 * k, e1 = 2 * k + 1;  // j = 0 and j = 1
+            Fk[k] = bernstein_of_hermite(F[e0][i], F[e1][i], Gy[e0][i], Gy[e1][i]);
+            Gzk[k] = bernstein_of_line(Gz[e0][i], Gz[e1][i]);
+        }
+        for (int l = 0; l < 4; ++l)
+            for (double b : bernstein_of_hermite(Fk[0][l], Fk[1][l], Gzk[0][l], Gzk[1][l])) bound = std::min(bound, b);
+    }
+    return bound;
 }
 
 CellSamples cell_samples(const Adf& adf, std::uint32_t leaf) {

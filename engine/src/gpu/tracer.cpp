@@ -412,7 +412,8 @@ Status Tracer::record(VkCommandBuffer cmd, const TraceBinding& binding, const Gp
     const std::uint32_t outputs = (options.depth ? L::OUTPUT_DEPTH : 0u) | (options.normal ? L::OUTPUT_NORMAL : 0u) |
                                   (options.stats ? L::OUTPUT_STATS : 0u) | (options.hw_depth ? L::OUTPUT_HW_DEPTH : 0u) |
                                   (options.soft_shadows ? L::SHADE_SOFT_SHADOWS : 0u) |
-                                  (options.ambient_occlusion ? L::SHADE_AMBIENT_OCCLUSION : 0u);
+                                  (options.ambient_occlusion ? L::SHADE_AMBIENT_OCCLUSION : 0u) |
+                                  (options.cross_clear_leaves ? L::TRACE_CROSS_CLEAR : 0u);
     params.size = glm::uvec4(binding.width, binding.height, options.max_steps | (std::uint32_t(options.view) << 16),
                              outputs | (adf.max_level << 8));
 
