@@ -18,6 +18,7 @@
 #include <glm/gtc/packing.hpp>
 
 #include "util/key_table.h"
+#include "util/parallel.h"
 #include "vkadf/reconstruct.h"
 
 namespace vkadf {
@@ -201,23 +202,32 @@ Result<GpuLayout> encode_gpu_layout(const Adf& adf) {
     // its hit epsilon with), by more than the float rounding of the GPU's evaluation.
     const float max_error = float(std::clamp(adf.max_error, double(std::numeric_limits<float>::min()), 1.0));
     const std::uint32_t per_corner = values_per_corner(adf.mode);
+    // The corner values as the GPU decodes them, quantized once per corner (on all threads: the
+    // octahedral encoding is most of the work): for the bound here and for the slots below.
+    std::vector<float> decoded(adf.corner_values);
+    parallel_for(adf.corner_count(), 4096, [&](std::size_t begin, std::size_t end) {
+        for (std::size_t c = begin; c < end; ++c) quantize_corner(adf.mode, adf.gradients, &decoded[c * per_corner]);
+    });
+    auto decoded_corner = [&](std::uint32_t corner) { return &decoded[std::size_t(corner) * per_corner]; };
     std::vector<std::uint8_t> clear(count, 0);
-    for (std::size_t i = 0; i < count; ++i) {
-        const std::uint32_t word = adf.nodes[i];
-        if (kind_of(word) != L::KIND_SURFACE || adf.mode == Mode::tricubic) continue;
-        CellSamples samples = cell_samples(adf, word & L::NODE_PAYLOAD_MASK);
-        double largest = 0.0;
-        for (int c = 0; c < 8; ++c) {
-            float v[8] = {samples.f[c], samples.g[c].x, samples.g[c].y, samples.g[c].z};
-            quantize_corner(adf.mode, adf.gradients, v);
-            samples.f[c] = v[0];
-            samples.g[c] = glm::vec3(v[1], v[2], v[3]);
-            largest = std::max(largest, double(std::fabs(v[0])));
+    parallel_for(adf.mode == Mode::tricubic ? 0 : count, 4096, [&](std::size_t begin, std::size_t end) {
+        for (std::size_t i = begin; i < end; ++i) {
+            const std::uint32_t word = adf.nodes[i];
+            if (kind_of(word) != L::KIND_SURFACE) continue;
+            const std::uint32_t leaf = word & L::NODE_PAYLOAD_MASK;
+            CellSamples samples;
+            double largest = 0.0;
+            for (int c = 0; c < 8; ++c) {
+                const float* v = decoded_corner(adf.leaf_corners[8 * std::size_t(leaf) + c]);
+                samples.f[c] = v[0];
+                if (per_corner >= 4) samples.g[c] = glm::vec3(v[1], v[2], v[3]);
+                largest = std::max(largest, double(std::fabs(v[0])));
+            }
+            const float h = 1.0f / float(1u << level[i]);
+            const double rounding = 1e-5 * (largest + h);
+            clear[i] = cell_lower_bound(adf.mode, samples, h) > double(max_error) + rounding;
         }
-        const float h = 1.0f / float(1u << level[i]);
-        const double rounding = 1e-5 * (largest + h);
-        clear[i] = cell_lower_bound(adf.mode, samples, h) > double(max_error) + rounding;
-    }
+    });
     auto gpu_kind = [&](std::size_t i) {
         const std::uint32_t kind = kind_of(adf.nodes[i]);
         return kind == L::KIND_SURFACE && clear[i] ? L::KIND_CLEAR : kind;
@@ -313,8 +323,7 @@ Result<GpuLayout> encode_gpu_layout(const Adf& adf) {
     gpu.corners.assign((std::size_t(slot_count) * x2 + 1) / 2, 0u);
     std::vector<float> v(per_corner);
     for (std::size_t k = 0; k < keys.size(); ++k) {
-        std::copy_n(&adf.corner_values[std::size_t(key_corner[k]) * per_corner], per_corner, v.data());
-        quantize_corner(adf.mode, adf.gradients, v.data());
+        std::copy_n(decoded_corner(key_corner[k]), per_corner, v.data());
         const std::uint32_t s = slot_of_key[k];
         if (adf.mode == Mode::trilinear) {
             gpu.corners[s / 2] |= pack_half(v[0]) << (16 * (s & 1u));
