@@ -182,6 +182,27 @@ TEST(Cli, BenchTimesEveryInputAndWritesJson) {
     EXPECT_GT(double(bench["modes"][0]["hit_fraction"]), 0.05);
 }
 
+// --no-clear adds each input again with its clear leaves sphere-traced: the same ADF, flagged
+// in the JSON, never in fewer steps.
+TEST(Cli, BenchNoClearTimesTheClearLeavesTraced) {
+    const std::string dir = vkadf::test::temp_dir();
+    const std::string adf = dir + "/bunny.adf";
+    CliRun r = run_vkadf("build " + vkadf::test::sample_mesh() + " -o " + adf + " --max-level 7 --quiet");
+    ASSERT_EQ(r.status, 0) << r.output;
+    r = run_vkadf("bench " + adf + " --size 64x64 --frames 2 --warmup 1 --no-clear --json " + dir + "/bench.json");
+    ASSERT_EQ(r.status, 0) << r.output;
+    const auto bench = nlohmann::json::parse(read_file(dir + "/bench.json"));
+    ASSERT_EQ(bench["modes"].size(), 2u);
+    const auto &crossing = bench["modes"][0], traced = bench["modes"][1];
+    EXPECT_EQ(crossing["mode"], "pseudo-tricubic");
+    EXPECT_EQ(traced["mode"], "pseudo-tricubic no-clear");
+    EXPECT_EQ(crossing["cross_clear_leaves"], true);
+    EXPECT_EQ(traced["cross_clear_leaves"], false);
+    EXPECT_GT(std::size_t(crossing["gpu"]["clear_leaves"]), 0u);
+    EXPECT_EQ(crossing["gpu"]["clear_leaves"], traced["gpu"]["clear_leaves"]);
+    EXPECT_GE(double(traced["mean_steps"]), double(crossing["mean_steps"]));
+}
+
 TEST(Cli, AFailedRunKeepsAnExistingOutput) {
     const std::string dir = vkadf::test::temp_dir();
     const std::string keep = dir + "/keep.png";
