@@ -252,7 +252,7 @@ TEST(Gpu, CrossingClearLeavesChangesNoHit) {
     const int size = 160;
     auto renderer = OffscreenRenderer::create(*context, *tracer.value(), size, size);
     ASSERT_TRUE(renderer.ok()) << renderer.message();
-    for (Mode mode : {Mode::trilinear, Mode::pseudo_tricubic}) {
+    for (Mode mode : {Mode::trilinear, Mode::pseudo_tricubic, Mode::tricubic}) {
         BuildParams params;
         params.mode = mode;
         params.max_level = 7;

@@ -80,7 +80,8 @@ TEST(GpuLayout, TheLeaflessOctreeFindsTheSameLeafEverywhere) {
 
 // Clear leaves (layout.h: KIND_CLEAR) are crossed whole by the tracer, so their reconstruction,
 // from the corners as the GPU decodes them, must stay above the max error everywhere in the
-// cell; and they must be worth having: a share of the bunny's surface leaves at the defaults.
+// cell; and they must be worth having: a share of the bunny's surface leaves at the defaults,
+// in every scheme.
 TEST(GpuLayout, ClearLeavesStayAboveTheMaxError) {
     struct Variant {
         Mode mode;
@@ -134,10 +135,6 @@ TEST(GpuLayout, ClearLeavesStayAboveTheMaxError) {
         EXPECT_EQ(clear_leaves, gpu->clear_leaves) << to_string(variant.mode);
         std::printf("bunny level 7, %s (%s): %zu of %zu surface leaves clear; least value in them %.4f x the max error\n",
                     to_string(variant.mode), to_string(variant.gradients), clear_leaves, surface_leaves, least);
-        if (variant.mode == Mode::tricubic) {
-            EXPECT_EQ(clear_leaves, 0u) << "tricubic has no bound";
-            continue;
-        }
         EXPECT_GT(clear_leaves, surface_leaves / 50) << to_string(variant.mode);
         EXPECT_GT(least, 1.0) << to_string(variant.mode);
     }

@@ -236,12 +236,12 @@ TEST(Reconstruct, EighthSphereCellOrdersTheSchemes) {
 
 // The bound the GPU layout marks clear leaves with (KIND_CLEAR): never above the reconstruction
 // anywhere in the cell, the least corner for the trilinear distance, and exact on a plane's
-// distance (whose Bernstein net lies on the plane), where pseudo-tricubic reproduces the field.
+// distance (whose Bernstein net lies on the plane), which the cubic schemes reproduce.
 TEST(Reconstruct, CellLowerBoundNeverExceedsTheReconstruction) {
     std::mt19937 rng(5);
     std::uniform_real_distribution<float> value(-1.0f, 1.0f);
     std::normal_distribution<float> normal(0.0f, 1.0f);
-    for (Mode mode : {Mode::trilinear, Mode::pseudo_tricubic, Mode::trilinear_normals}) {
+    for (Mode mode : {Mode::trilinear, Mode::pseudo_tricubic, Mode::tricubic, Mode::trilinear_normals}) {
         double closest = HUGE_VAL;  // the least gap between the reconstruction and the bound
         for (int trial = 0; trial < 400; ++trial) {
             const float h = trial % 2 ? 0.25f : 1.0f / 256.0f;
@@ -249,11 +249,15 @@ TEST(Reconstruct, CellLowerBoundNeverExceedsTheReconstruction) {
             for (int c = 0; c < 8; ++c) {
                 cell.f[c] = h * (0.5f + 1.5f * value(rng));  // distances of a cell near a surface
                 cell.g[c] = glm::normalize(glm::vec3(normal(rng), normal(rng), normal(rng)));
+                // Mixed partials of the size a distance field has near a surface: ~1 / h.
+                cell.fxy[c] = normal(rng) / h, cell.fxz[c] = normal(rng) / h, cell.fyz[c] = normal(rng) / h;
+                cell.fxyz[c] = normal(rng) / (h * h);
             }
             const double bound = cell_lower_bound(mode, cell, h);
             float least_corner = cell.f[0];
             for (float f : cell.f) least_corner = std::min(least_corner, f);
-            if (mode != Mode::pseudo_tricubic) ASSERT_EQ(bound, double(least_corner)) << to_string(mode);
+            if (mode == Mode::trilinear || mode == Mode::trilinear_normals)
+                ASSERT_EQ(bound, double(least_corner)) << to_string(mode);
             ASSERT_LE(bound, double(least_corner)) << to_string(mode);
             for (int z = 0; z <= 8; ++z)
                 for (int y = 0; y <= 8; ++y)
@@ -266,7 +270,7 @@ TEST(Reconstruct, CellLowerBoundNeverExceedsTheReconstruction) {
         std::printf("%s: least gap between reconstruction and bound over 400 random cells: %.3g\n", to_string(mode),
                     closest);
     }
-    // A plane's distance: pseudo-tricubic's bound is its least corner, the true minimum.
+    // A plane's distance: the cubic schemes' bound is its least corner, the true minimum.
     const glm::vec3 n = glm::normalize(glm::vec3(0.3f, -0.5f, 0.8f));
     CellSamples plane;
     for (int c = 0; c < 8; ++c) {
@@ -277,5 +281,5 @@ TEST(Reconstruct, CellLowerBoundNeverExceedsTheReconstruction) {
     float least = plane.f[0];
     for (float f : plane.f) least = std::min(least, f);
     EXPECT_NEAR(cell_lower_bound(Mode::pseudo_tricubic, plane, 0.1f), least, 1e-6);
-    EXPECT_EQ(cell_lower_bound(Mode::tricubic, plane, 0.1f), -HUGE_VAL) << "tricubic: not computed";
+    EXPECT_NEAR(cell_lower_bound(Mode::tricubic, plane, 0.1f), least, 1e-6);
 }

@@ -33,11 +33,11 @@ float reconstruct_value(Mode mode, const CellSamples& cell, const glm::vec3& uvw
 
 // A lower bound of the reconstruction over the whole cell [0,1]^3, from its corners alone:
 // the least of its Bernstein coefficients. Trilinear distance (trilinear, trilinear-normals):
-// the least corner value, which is the minimum. Pseudo-tricubic: each of its steps is a cubic
-// (or a line) in one coordinate, so the value is a polynomial of degree 3 in each of u, v, w,
-// which lies within the hull of its 64 Bernstein coefficients. Tricubic: not computed
-// (-infinity). The GPU layout marks the surface leaves whose bound clears the max error
-// (KIND_CLEAR in shaders/layout.h), which the tracer then crosses whole.
+// the least corner value, which is the minimum. Pseudo-tricubic and tricubic: each of their
+// steps is a cubic (or a line) in one coordinate, so the value is a polynomial of degree 3 in
+// each of u, v, w, which lies within the hull of its 64 Bernstein coefficients. The GPU layout
+// marks the surface leaves whose bound clears the max error (KIND_CLEAR in shaders/layout.h),
+// which the tracer then crosses whole.
 double cell_lower_bound(Mode mode, const CellSamples& cell, float h);
 
 // Loads the samples of a leaf from the stored corner values.

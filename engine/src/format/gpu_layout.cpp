@@ -210,7 +210,7 @@ Result<GpuLayout> encode_gpu_layout(const Adf& adf) {
     });
     auto decoded_corner = [&](std::uint32_t corner) { return &decoded[std::size_t(corner) * per_corner]; };
     std::vector<std::uint8_t> clear(count, 0);
-    parallel_for(adf.mode == Mode::tricubic ? 0 : count, 4096, [&](std::size_t begin, std::size_t end) {
+    parallel_for(count, 4096, [&](std::size_t begin, std::size_t end) {
         for (std::size_t i = begin; i < end; ++i) {
             const std::uint32_t word = adf.nodes[i];
             if (kind_of(word) != L::KIND_SURFACE) continue;
@@ -221,6 +221,12 @@ Result<GpuLayout> encode_gpu_layout(const Adf& adf) {
                 const float* v = decoded_corner(adf.leaf_corners[8 * std::size_t(leaf) + c]);
                 samples.f[c] = v[0];
                 if (per_corner >= 4) samples.g[c] = glm::vec3(v[1], v[2], v[3]);
+                if (per_corner >= 8) {
+                    samples.fxy[c] = v[4];
+                    samples.fxz[c] = v[5];
+                    samples.fyz[c] = v[6];
+                    samples.fxyz[c] = v[7];
+                }
                 largest = std::max(largest, double(std::fabs(v[0])));
             }
             const float h = 1.0f / float(1u << level[i]);

@@ -168,26 +168,35 @@ std::array<double, 4> bernstein_of_hermite(double p0, double p1, double m0, doub
 }  // namespace
 
 double cell_lower_bound(Mode mode, const CellSamples& c, float h) {
-    if (mode == Mode::tricubic) return -std::numeric_limits<double>::infinity();
     double bound = std::numeric_limits<double>::infinity();
     for (float f : c.f) bound = std::min(bound, double(f));
-    if (mode != Mode::pseudo_tricubic) return bound;
+    if (mode == Mode::trilinear || mode == Mode::trilinear_normals) return bound;
     // The steps of reconstruct() on Bernstein coefficients instead of values: each coefficient
     // of a step is a sum of coefficients of the step before, all in the same bases. Index i is
-    // the coefficient in u, l in v, m in w; edge e = j + 2k is the x-edge at (j, k).
-    std::array<double, 4> F[4], Gy[4], Gz[4];  // per edge: its value, h fy and h fz, in u
+    // the coefficient in u, l in v, m in w; edge e = j + 2k is the x-edge at (j, k). The
+    // tangents are carried already times the cell side, as the steps use them.
+    const bool pseudo = mode == Mode::pseudo_tricubic;
+    const double h1 = h, h2 = h1 * h1, h3 = h2 * h1;
+    std::array<double, 4> F[4], Gy[4], Gz[4], Gyz[4];  // per edge, in u: F, h fy, h fz, h^2 fyz
     for (int e = 0; e < 4; ++e) {
         const int a = 2 * e, b = 2 * e + 1;  // corners (0, j, k) and (1, j, k)
-        F[e] = bernstein_of_hermite(c.f[a], c.f[b], double(h) * c.g[a].x, double(h) * c.g[b].x);
-        Gy[e] = bernstein_of_line(double(h) * c.g[a].y, double(h) * c.g[b].y);
-        Gz[e] = bernstein_of_line(double(h) * c.g[a].z, double(h) * c.g[b].z);
+        F[e] = bernstein_of_hermite(c.f[a], c.f[b], h1 * c.g[a].x, h1 * c.g[b].x);
+        if (pseudo) {
+            Gy[e] = bernstein_of_line(h1 * c.g[a].y, h1 * c.g[b].y);
+            Gz[e] = bernstein_of_line(h1 * c.g[a].z, h1 * c.g[b].z);
+        } else {
+            Gy[e] = bernstein_of_hermite(h1 * c.g[a].y, h1 * c.g[b].y, h2 * c.fxy[a], h2 * c.fxy[b]);
+            Gz[e] = bernstein_of_hermite(h1 * c.g[a].z, h1 * c.g[b].z, h2 * c.fxz[a], h2 * c.fxz[b]);
+            Gyz[e] = bernstein_of_hermite(h2 * c.fyz[a], h2 * c.fyz[b], h3 * c.fxyz[a], h3 * c.fxyz[b]);
+        }
     }
     for (int i = 0; i < 4; ++i) {
         std::array<double, 4> Fk[2], Gzk[2];  // per k: the y-step's value and h fz, in v
         for (int k = 0; k < 2; ++k) {
             const int e0 = 2 * k, e1 = 2 * k + 1;  // j = 0 and j = 1
             Fk[k] = bernstein_of_hermite(F[e0][i], F[e1][i], Gy[e0][i], Gy[e1][i]);
-            Gzk[k] = bernstein_of_line(Gz[e0][i], Gz[e1][i]);
+            Gzk[k] = pseudo ? bernstein_of_line(Gz[e0][i], Gz[e1][i])
+                            : bernstein_of_hermite(Gz[e0][i], Gz[e1][i], Gyz[e0][i], Gyz[e1][i]);
         }
         for (int l = 0; l < 4; ++l)
             for (double b : bernstein_of_hermite(Fk[0][l], Fk[1][l], Gzk[0][l], Gzk[1][l])) bound = std::min(bound, b);
