@@ -11,6 +11,19 @@ std::string shared_mesh(const std::string& name) { return shared_dir() + "/meshe
 std::string sample_mesh() { return std::string(VKADF_SOURCE_DIR) + "/samples/bunny.glb"; }
 bool has_shared() { return std::filesystem::exists(shared_dir() + "/meshes"); }
 
+Adf build_mesh_adf(const std::string& path, const BuildParams& params, std::unique_ptr<DistanceOracle>* keep) {
+    auto mesh = load_gltf(path);
+    EXPECT_TRUE(mesh.ok()) << mesh.message();
+    if (!mesh) return {};
+    auto oracle = DistanceOracle::create(mesh.value());
+    EXPECT_TRUE(oracle.ok()) << oracle.message();
+    if (!oracle) return {};
+    auto adf = build_adf(*oracle.value(), params);
+    EXPECT_TRUE(adf.ok()) << adf.message();
+    if (keep) *keep = std::move(oracle.value());
+    return adf ? std::move(adf.value()) : Adf{};
+}
+
 std::string temp_dir() {
     const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
     std::string name = info ? std::string(info->test_suite_name()) + "." + info->name() : "vkadf";

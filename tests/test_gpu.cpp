@@ -21,19 +21,12 @@ namespace {
 
 Adf build_mesh_adf(const std::string& name, Mode mode, int level, double error, std::unique_ptr<DistanceOracle>* keep = nullptr,
                    Gradients gradients = Gradients::oct16) {
-    auto mesh = load_gltf(test::shared_mesh(name));
-    EXPECT_TRUE(mesh.ok()) << mesh.message();
-    auto oracle = DistanceOracle::create(mesh.value());
-    EXPECT_TRUE(oracle.ok()) << oracle.message();
     BuildParams params;
     params.mode = mode;
     params.max_level = level;
     params.max_error = error;
     params.gradients = gradients;
-    auto adf = build_adf(*oracle.value(), params);
-    EXPECT_TRUE(adf.ok()) << adf.message();
-    if (keep) *keep = std::move(oracle.value());
-    return std::move(adf.value());
+    return test::build_mesh_adf(test::shared_mesh(name), params, keep);
 }
 
 // Renders `adf` offscreen from orbit:30,20,1.6 and compares it with exact ray casting of `mesh`.
@@ -241,10 +234,6 @@ TEST(Gpu, EverySharedMeshBuildsAndRenders) {
 // fewer steps. With a hit epsilon above the max error the clear leaves are traced as surface
 // leaves whatever the option says: the frames are then identical bit for bit.
 TEST(Gpu, CrossingClearLeavesChangesNoHit) {
-    auto mesh = load_gltf(test::sample_mesh());
-    ASSERT_TRUE(mesh.ok()) << mesh.message();
-    auto oracle = DistanceOracle::create(mesh.value());
-    ASSERT_TRUE(oracle.ok()) << oracle.message();
     auto context = test::validated_context();
     ASSERT_TRUE(context);
     auto tracer = Tracer::create(*context);
@@ -256,13 +245,12 @@ TEST(Gpu, CrossingClearLeavesChangesNoHit) {
         BuildParams params;
         params.mode = mode;
         params.max_level = 7;
-        auto adf = build_adf(*oracle.value(), params);
-        ASSERT_TRUE(adf.ok()) << adf.message();
-        ASSERT_GT(gpu_footprint(adf.value()).clear_leaves, 0u);
-        auto gpu = upload_adf(*context, adf.value());
+        const Adf adf = test::build_mesh_adf(test::sample_mesh(), params);
+        ASSERT_GT(gpu_footprint(adf).clear_leaves, 0u);
+        auto gpu = upload_adf(*context, adf);
         ASSERT_TRUE(gpu.ok()) << gpu.message();
         GpuAdf gpu_adf = gpu.value();
-        const double diag = glm::length(adf->bbox_max - adf->bbox_min);
+        const double diag = glm::length(adf.bbox_max - adf.bbox_min);
         std::uint64_t steps[2] = {0, 0};
         for (float epsilon : {2e-5f, 2e-3f}) {
             Frame frames[2];
@@ -271,14 +259,14 @@ TEST(Gpu, CrossingClearLeavesChangesNoHit) {
                 options.hit_epsilon = epsilon;
                 options.stats = true;
                 options.cross_clear_leaves = cross == 1;
-                Camera camera = orbit_camera(*parse_orbit("orbit:30,20,1.6"), adf->bbox_min, adf->bbox_max);
+                Camera camera = orbit_camera(*parse_orbit("orbit:30,20,1.6"), adf.bbox_min, adf.bbox_max);
                 auto frame = renderer.value()->render(gpu_adf, camera, options);
                 ASSERT_TRUE(frame.ok()) << frame.message();
                 frames[cross] = std::move(frame.value());
                 if (epsilon < 1e-4f)
                     for (std::uint32_t s : frames[cross].stats) steps[cross] += s & 0xFFFFu;
             }
-            if (epsilon > adf->max_error) {
+            if (epsilon > adf.max_error) {
                 EXPECT_EQ(frames[0].depth, frames[1].depth) << to_string(mode) << ": clear leaves traced either way";
                 continue;
             }

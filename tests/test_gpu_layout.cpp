@@ -13,8 +13,6 @@
 #include "shaders/layout.h"
 #include "support.h"
 #include "vkadf/adf.h"
-#include "vkadf/distance.h"
-#include "vkadf/mesh.h"
 #include "vkadf/reconstruct.h"
 
 namespace vkadf {
@@ -41,17 +39,11 @@ bool same_kind(std::uint32_t node_type, std::uint32_t gpu_kind) {
 }
 
 Adf build_bunny(Mode mode, int level, Gradients gradients) {
-    auto mesh = load_gltf(test::sample_mesh());
-    EXPECT_TRUE(mesh.ok()) << mesh.message();
-    auto oracle = DistanceOracle::create(mesh.value());
-    EXPECT_TRUE(oracle.ok()) << oracle.message();
     BuildParams params;
     params.mode = mode;
     params.max_level = level;
     params.gradients = gradients;
-    auto adf = build_adf(*oracle.value(), params);
-    EXPECT_TRUE(adf.ok()) << adf.message();
-    return std::move(adf.value());
+    return test::build_mesh_adf(test::sample_mesh(), params);
 }
 
 }  // namespace

@@ -42,5 +42,8 @@ double cell_lower_bound(Mode mode, const CellSamples& cell, float h);
 
 // Loads the samples of a leaf from the stored corner values.
 CellSamples cell_samples(const Adf& adf, std::uint32_t leaf);
+// The same from any array laid out as Adf::corner_values (values_per_corner(mode) floats per
+// corner), for the 8 corner indices given.
+CellSamples cell_samples(Mode mode, const float* corner_values, const std::uint32_t* corners);
 
 }  // namespace vkadf

@@ -219,7 +219,7 @@ public:
             parallel_for(cells.size(), 256, [&](std::size_t begin, std::size_t end) {
                 for (std::size_t i = begin; i < end; ++i) {
                     if (!test[i]) continue;
-                    const CellSamples samples = gather(&corners[8 * i]);
+                    const CellSamples samples = cell_samples(adf_.mode, adf_.corner_values.data(), &corners[8 * i]);
                     for (std::size_t j = 0; j < test_points_.size(); ++j) {
                         const glm::ivec3& t = test_points_[j];
                         const float distance = exact_[exact[first_test[i] + j]].distance;
@@ -394,23 +394,6 @@ private:
         // In root units the second derivatives scale by the root side (adf.h).
         const double r = adf_.root_size;
         return {float(fxy * r), float(fxz * r), float(fyz * r), float(fxyz * r * r)};
-    }
-
-    CellSamples gather(const std::uint32_t* corner) const {
-        CellSamples cell;
-        const std::uint32_t n = values_per_corner(adf_.mode);
-        for (int c = 0; c < 8; ++c) {
-            const float* v = &adf_.corner_values[std::size_t(corner[c]) * n];
-            cell.f[c] = v[0];
-            if (n >= 4) cell.g[c] = glm::vec3(v[1], v[2], v[3]);
-            if (n >= 8) {
-                cell.fxy[c] = v[4];
-                cell.fxz[c] = v[5];
-                cell.fyz[c] = v[6];
-                cell.fxyz[c] = v[7];
-            }
-        }
-        return cell;
     }
 
     Status check_memory(std::size_t cells, int level) const {

@@ -215,20 +215,9 @@ Result<GpuLayout> encode_gpu_layout(const Adf& adf) {
             const std::uint32_t word = adf.nodes[i];
             if (kind_of(word) != L::KIND_SURFACE) continue;
             const std::uint32_t leaf = word & L::NODE_PAYLOAD_MASK;
-            CellSamples samples;
+            const CellSamples samples = cell_samples(adf.mode, decoded.data(), &adf.leaf_corners[8 * std::size_t(leaf)]);
             double largest = 0.0;
-            for (int c = 0; c < 8; ++c) {
-                const float* v = decoded_corner(adf.leaf_corners[8 * std::size_t(leaf) + c]);
-                samples.f[c] = v[0];
-                if (per_corner >= 4) samples.g[c] = glm::vec3(v[1], v[2], v[3]);
-                if (per_corner >= 8) {
-                    samples.fxy[c] = v[4];
-                    samples.fxz[c] = v[5];
-                    samples.fyz[c] = v[6];
-                    samples.fxyz[c] = v[7];
-                }
-                largest = std::max(largest, double(std::fabs(v[0])));
-            }
+            for (float f : samples.f) largest = std::max(largest, double(std::fabs(f)));
             const float h = 1.0f / float(1u << level[i]);
             const double rounding = 1e-5 * (largest + h);
             clear[i] = cell_lower_bound(adf.mode, samples, h) > double(max_error) + rounding;

@@ -205,10 +205,14 @@ double cell_lower_bound(Mode mode, const CellSamples& c, float h) {
 }
 
 CellSamples cell_samples(const Adf& adf, std::uint32_t leaf) {
+    return cell_samples(adf.mode, adf.corner_values.data(), &adf.leaf_corners[8 * std::size_t(leaf)]);
+}
+
+CellSamples cell_samples(Mode mode, const float* corner_values, const std::uint32_t* corners) {
     CellSamples cell;
-    const std::uint32_t n = values_per_corner(adf.mode);
+    const std::uint32_t n = values_per_corner(mode);
     for (int c = 0; c < 8; ++c) {
-        const float* v = &adf.corner_values[std::size_t(adf.leaf_corners[8 * leaf + c]) * n];
+        const float* v = &corner_values[std::size_t(corners[c]) * n];
         cell.f[c] = v[0];
         if (n >= 4) cell.g[c] = glm::vec3(v[1], v[2], v[3]);
         if (n >= 8) {
