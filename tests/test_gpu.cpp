@@ -264,7 +264,7 @@ TEST(Gpu, CrossingClearLeavesChangesNoHit) {
                 ASSERT_TRUE(frame.ok()) << frame.message();
                 frames[cross] = std::move(frame.value());
                 if (epsilon < 1e-4f)
-                    for (std::uint32_t s : frames[cross].stats) steps[cross] += s & 0xFFFFu;
+                    for (std::uint32_t s : frames[cross].stats) steps[cross] += s & ((1u << layout::STATS_CELLS_SHIFT) - 1u);
             }
             if (epsilon > adf.max_error) {
                 EXPECT_EQ(frames[0].depth, frames[1].depth) << to_string(mode) << ": clear leaves traced either way";
