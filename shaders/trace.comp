@@ -7,7 +7,7 @@
 // otherwise load its 8 corners once and sphere-trace inside it until the ray leaves the cell
 // or hits. A hit is refined by a secant step on the reconstruction and shaded with its
 // analytic gradient. Every loop is bounded, whatever the data.
-#include "reconstruct.glsl"
+#include "scene.glsl"
 #include "shading.glsl"
 
 layout(push_constant) uniform Push { TraceParams params; };
@@ -20,8 +20,6 @@ layout(constant_id = 3) const bool MISSES_ONLY = false;   // SPEC_MISSES_ONLY: n
 layout(local_size_x = TRACE_WORKGROUP_X * TRACE_WORKGROUP_Y) in;
 
 layout(set = 0, binding = BINDING_TILES) uniform usamplerBuffer tile_texels;
-layout(set = 0, binding = BINDING_INSTANCES) uniform usamplerBuffer instance_texels;
-layout(set = 0, binding = BINDING_BVH) uniform usamplerBuffer bvh_texels;
 
 uvec2 tile_pixel() {
     uint i = gl_LocalInvocationIndex;
@@ -54,18 +52,6 @@ struct Hit {
     uint cells;
 };
 
-// A note on cost: lavapipe runs 8 rays in lock-step and executes both sides of every branch
-// under a mask, so what matters is the code inside the loops, not what the average ray takes.
-// The loops therefore only walk cells and step; the hit is refined and shaded once, after them,
-// with the cell that was loaded last (a secant step on the local reconstruction).
-// Where the ray leaves the leaf's cube.
-float cell_exit(Leaf leaf, vec3 o, vec3 inv) {
-    vec3 cell_min = leaf.origin * leaf.size;
-    vec3 ca = (cell_min - o) * inv, cb = (cell_min + vec3(leaf.size) - o) * inv;
-    vec3 cf = max(ca, cb);
-    return min(min(cf.x, cf.y), cf.z);
-}
-
 Hit miss() {
     Hit h;
     h.hit = false;
@@ -77,6 +63,10 @@ Hit miss() {
     return h;
 }
 
+// A note on cost: lavapipe runs 8 rays in lock-step and executes both sides of every branch
+// under a mask, so what matters is the code inside the loops, not what the average ray takes.
+// The loops therefore only walk cells and step; the hit is refined and shaded once, after them,
+// with the cell that was loaded last (a secant step on the local reconstruction).
 // The ray o + t d (root units, d a unit vector) through the ADF at node_base etc., from t_start
 // up to t_limit and within max_steps steps.
 Hit trace(vec3 o, vec3 d, float t_start, float t_limit, uint max_steps) {
@@ -169,70 +159,6 @@ Hit trace(vec3 o, vec3 d, float t_start, float t_limit, uint max_steps) {
     return h;
 }
 
-// The reconstruction's value at a point (root units), with a full descent.
-// Outside the root cube it goes on as the value at the nearest boundary point plus the way there
-// (exact straight out from the boundary, where occlusion samples near it go).
-float field_value(vec3 local) {
-    vec3 inside = clamp(local, vec3(0.0), vec3(1.0));
-    Leaf leaf = find_leaf(inside);
-    return cell_value(value_cell(load_cell(leaf), leaf.size), cell_uvw(leaf, inside)) + length(local - inside);
-}
-
-// Soft shadow towards `l` (Quilez's penumbra estimate): sphere-traces the ADF from p (root
-// units; outside the root cube too, from where the ray enters it), empty leaves crossed whole;
-// 0 when something blocks the light, up to 1 when nothing comes near.
-float soft_shadow(vec3 p, vec3 l, float start) {
-    vec3 inv = safe_inverse(l);
-    vec3 ta = (vec3(0.0) - p) * inv, tb = (vec3(1.0) - p) * inv;
-    vec3 tn = min(ta, tb), tf = max(ta, tb);
-    float t_leave = min(min(tf.x, tf.y), tf.z);
-    float t = max(start, max(max(tn.x, tn.y), tn.z)), result = 1.0;
-    const float k = 16.0;
-    // The leaf and its corners are kept while the steps stay inside it, as in trace().
-    Leaf leaf = find_leaf(p + t * l);
-    float t_exit = cell_exit(leaf, p, inv);
-    bool loaded = false;
-    ValueCell cell;
-    for (int i = 0; i < 64 && t < t_leave; ++i) {
-        vec3 q = p + t * l;
-        if (t >= t_exit) {
-            leaf = find_leaf(q);
-            t_exit = cell_exit(leaf, p, inv);
-            loaded = false;
-        }
-        if (leaf.type == KIND_EMPTY) {
-            t = t_exit + 1e-6;
-            continue;
-        }
-        if (!loaded) {
-            cell = value_cell(load_cell(leaf), leaf.size);
-            loaded = true;
-        }
-        float f = cell_value(cell, cell_uvw(leaf, q));
-        result = min(result, k * f / t);
-        if (result < 0.01) return 0.0;
-        t += max(f, 1e-4);
-    }
-    return clamp(result, 0.0, 1.0);
-}
-
-
-// Rotates a vector by a unit quaternion (x, y, z, w).
-vec3 rotate(vec4 q, vec3 v) {
-    vec3 t = 2.0 * cross(q.xyz, v);
-    return v + q.w * t + cross(q.xyz, t);
-}
-
-uvec4 instance_texel(uint i, uint k) { return texelFetch(instance_texels, int(i * INSTANCE_TEXELS + k)); }
-vec4 instance_vec4(uint i, uint k) { return uintBitsToFloat(instance_texel(i, k)); }
-
-// Makes instance i's ADF the one find_leaf() and load_cell() read.
-void select_instance_adf(uint i) {
-    node_base = instance_texel(i, 2u).w;
-    bucket_base = instance_texel(i, 3u).w;
-    corner_base = instance_texel(i, 5u).w;
-}
-
 // The ray of pixel coordinates (x, y) in instance i's root units, as a unit vector, and the world
 // units per root unit along it.
 vec3 instance_ray(uint i, float x, float y, vec3 world_direction, out float world_per_root) {
@@ -241,96 +167,6 @@ vec3 instance_ray(uint i, float x, float y, vec3 world_direction, out float worl
     float similar_scale = instance_vec4(i, 1u).w;
     world_per_root = similar_scale > 0.0 ? similar_scale : length(world_direction) / length(direction);
     return normalize(direction);
-}
-
-vec3 world_to_root(uint i, vec3 p) {
-    vec4 q = vec4(p, 1.0);
-    return vec3(dot(instance_vec4(i, 11u), q), dot(instance_vec4(i, 12u), q), dot(instance_vec4(i, 13u), q));
-}
-vec3 world_to_root_vector(uint i, vec3 v) {
-    return vec3(dot(instance_vec4(i, 11u).xyz, v), dot(instance_vec4(i, 12u).xyz, v), dot(instance_vec4(i, 13u).xyz, v));
-}
-// A distance in instance i's root units times this bounds the world distance from below.
-float least_world_per_root(uint i) { return instance_vec4(i, 10u).w; }
-
-// ---- Effects between instances ----------------------------------------------------------------
-// An instance's effects are traced in its own root units first, exactly as for a single ADF; the
-// other instances are then found by walking the BVH from the world point (occlusion) or along the
-// world ray towards the light (shadows). Each walk visits every node at most once.
-
-// The least world distance from p to the instances other than `skip`, if below `best`, else
-// `best`: boxes of occupied cells farther than the best so far are passed over.
-float others_distance(vec3 p, uint skip, float best) {
-    const uint instances = floatBitsToUint(params.right.w);
-    uint stack[BVH_MAX_DEPTH];
-    uint top = 0u, node = 0u;
-    for (uint visited = 0u; visited < 2u * instances && instances > 0u; ++visited) {
-        uvec4 lo = texelFetch(bvh_texels, int(BVH_NODE_TEXELS * node));
-        uvec4 hi = texelFetch(bvh_texels, int(BVH_NODE_TEXELS * node + 1u));
-        vec3 gap = max(max(uintBitsToFloat(lo.xyz) - p, p - uintBitsToFloat(hi.xyz)), vec3(0.0));
-        bool near = length(gap) < best;
-        if (near && hi.w != BVH_LEAF && top < BVH_MAX_DEPTH) {
-            stack[top++] = lo.w;
-            node = node + 1u;
-            continue;
-        }
-        if (near && hi.w == BVH_LEAF && lo.w != skip) {
-            select_instance_adf(lo.w);
-            best = min(best, field_value(world_to_root(lo.w, p)) * least_world_per_root(lo.w));
-        }
-        if (top == 0u) break;
-        node = stack[--top];
-    }
-    return best;
-}
-
-// The soft shadow `result` so far, lowered by the instances other than `skip` that the world ray
-// p + s l (l unit, s >= start) enters: each traced by soft_shadow() in its own root units.
-float others_shadow(vec3 p, vec3 l, float start, uint skip, float result) {
-    const uint instances = floatBitsToUint(params.right.w);
-    vec3 inv = safe_inverse(l);
-    uint stack[BVH_MAX_DEPTH];
-    uint top = 0u, node = 0u;
-    for (uint visited = 0u; visited < 2u * instances && instances > 0u && result > 0.0; ++visited) {
-        uvec4 lo = texelFetch(bvh_texels, int(BVH_NODE_TEXELS * node));
-        uvec4 hi = texelFetch(bvh_texels, int(BVH_NODE_TEXELS * node + 1u));
-        vec3 ta = (uintBitsToFloat(lo.xyz) - p) * inv, tb = (uintBitsToFloat(hi.xyz) - p) * inv;
-        vec3 tn = min(ta, tb), tf = max(ta, tb);
-        bool enters = max(max(tn.x, tn.y), max(tn.z, start)) <= min(min(tf.x, tf.y), tf.z);
-        if (enters && hi.w != BVH_LEAF && top < BVH_MAX_DEPTH) {
-            stack[top++] = lo.w;
-            node = node + 1u;
-            continue;
-        }
-        if (enters && hi.w == BVH_LEAF && lo.w != skip) {
-            uint j = lo.w;
-            select_instance_adf(j);
-            vec3 d = world_to_root_vector(j, l);
-            float per_world = length(d);  // root units per world unit along l
-            result = min(result, soft_shadow(world_to_root(j, p), d / per_world, start * per_world));
-        }
-        if (top == 0u) break;
-        node = stack[--top];
-    }
-    return result;
-}
-
-// Ambient occlusion from 5 distances along the normal, in instance i's root units (p, n), and,
-// with `others`, from the other instances at the same points in the world (pw, nw; s: the
-// least world units per root unit of i).
-float ambient_occlusion(uint i, vec3 p, vec3 n, bool others, vec3 pw, vec3 nw, float s) {
-    float occlusion = 0.0, weight = 1.0;
-    for (int k = 0; k < 5; ++k) {
-        float h = 0.004 + 0.05 * float(k) / 4.0;
-        float d = field_value(p + h * n);
-        if (others) {
-            d = min(d, others_distance(pw + (h * s) * nw, i, d * s) / s);
-            select_instance_adf(i);
-        }
-        occlusion += (h - d) * weight;
-        weight *= 0.85;
-    }
-    return clamp(1.0 - 2.5 * occlusion / 0.05, 0.0, 1.0);
 }
 
 // Where the world ray eye + s D enters and leaves the box [lo, hi] (s >= 0; inv:
@@ -421,6 +257,7 @@ SceneHit trace_scene(vec3 D, float x, float y) {
 
 void main() {
     uvec2 pixel = tile_pixel();
+    scene_instances = floatBitsToUint(params.right.w);
     uint width = params.size.x, height = params.size.y;
     if (pixel.x >= width || pixel.y >= height) return;
 
