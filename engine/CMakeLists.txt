@@ -30,6 +30,7 @@ add_library(vkadf_gpu STATIC
   src/gpu/frame_plan.cpp
   src/gpu/tracer.cpp
   src/gpu/probe.cpp
+  src/gpu/host_lighting.cpp
 )
 target_link_libraries(vkadf_gpu PUBLIC vkadf_format Vulkan::Vulkan PRIVATE vkadf_shader_headers)
 

@@ -260,6 +260,10 @@ VKADF_CONST VIEW_STEPS_HEATMAP = 3u;
 VKADF_CONST VIEW_OCCLUSION = 4u;
 VKADF_CONST VIEW_SHADOW = 5u;
 
+// Sharpness k of the soft shadows (Quilez's min of k f / t): the tracer's, and the host-geometry
+// pass's default; larger is harder, towards the hard-shadow limit.
+VKADF_CONSTF SOFT_SHADOW_SHARPNESS = 16.0f;
+
 VKADF_CONST TRACE_WORKGROUP_X = 8u;  // lavapipe runs narrower groups ~100x slower
 VKADF_CONST TRACE_WORKGROUP_Y = 8u;
 VKADF_CONST PROBE_WORKGROUP = 64u;
@@ -298,6 +302,25 @@ struct ProbeParams {
     vec4 root;       // xyz: root min; w: root side
     uvec4 count;     // x: number of points, y: the dispatch's first point (probe.cpp splits
                      // the points into dispatches of at most maxComputeWorkGroupCount[0] groups)
+};
+
+// ---- The host-geometry pass (host_light.comp) -------------------------------------------------
+// Soft shadows and ambient occlusion from the instances onto the host's own raster geometry:
+// one invocation per pixel of the host's depth buffer, which it turns back into a world point;
+// the instance records and BVH are the ones Tracer::record wrote for the frame (bindings 9, 10).
+VKADF_CONST BINDING_HOST_DEPTH = 3u;   // host light: combined image sampler, the host's depth (clip z / w)
+VKADF_CONST BINDING_HOST_NORMAL = 4u;  // host light: combined image sampler, unit world normals in xyz
+VKADF_CONST BINDING_HOST_LIGHT = 5u;   // host light: storage image rgba8: r shadow, g occlusion, a 1
+VKADF_CONST HOST_LIGHT_WORKGROUP_X = 8u;
+VKADF_CONST HOST_LIGHT_WORKGROUP_Y = 8u;
+VKADF_CONST HOST_LIGHT_SHADOWS = 1u;    // HostLightParams::size.w: write soft shadows (else 1)
+VKADF_CONST HOST_LIGHT_OCCLUSION = 2u;  // ambient occlusion (else 1)
+VKADF_CONST HOST_LIGHT_NORMALS = 4u;    // normals from the normal image (else from the depth)
+struct HostLightParams {
+    vec4 inverse_view_projection[4];  // columns: clip (x, y, depth, 1) -> world, Vulkan NDC
+    vec4 light;                       // xyz: unit direction towards the light (world); w: sharpness k
+    vec4 extent;                      // x: occlusion radius, y: shadow ray offset (world units)
+    uvec4 size;                       // x: width, y: height, z: instance count, w: HOST_LIGHT_* flags
 };
 
 // The tile list: one uint per tile of TRACE_WORKGROUP_X x TRACE_WORKGROUP_Y pixels, x | y << 16
@@ -368,6 +391,7 @@ VKADF_FN uint instance_target_visits(uint word) { return word >> INSTANCE_VISITS
 
 #ifdef __cplusplus
 static_assert(sizeof(TraceParams) <= 128, "push constants must stay within 128 bytes");
+static_assert(sizeof(HostLightParams) <= 128, "push constants must stay within 128 bytes");
 }  // namespace vkadf::layout
 #endif
 #endif

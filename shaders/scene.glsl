@@ -30,16 +30,15 @@ float field_value(vec3 local) {
     return cell_value(value_cell(load_cell(leaf), leaf.size), cell_uvw(leaf, inside)) + length(local - inside);
 }
 
-// Soft shadow towards `l` (Quilez's penumbra estimate): sphere-traces the ADF from p (root
-// units; outside the root cube too, from where the ray enters it), empty leaves crossed whole;
-// 0 when something blocks the light, up to 1 when nothing comes near.
-float soft_shadow(vec3 p, vec3 l, float start) {
+// Soft shadow towards `l` (Quilez's penumbra estimate, sharpness k: min of k f / t): sphere-traces
+// the ADF from p (root units; outside the root cube too, from where the ray enters it), empty
+// leaves crossed whole; 0 when something blocks the light, up to 1 when nothing comes near.
+float soft_shadow(vec3 p, vec3 l, float start, float k) {
     vec3 inv = safe_inverse(l);
     vec3 ta = (vec3(0.0) - p) * inv, tb = (vec3(1.0) - p) * inv;
     vec3 tn = min(ta, tb), tf = max(ta, tb);
     float t_leave = min(min(tf.x, tf.y), tf.z);
     float t = max(start, max(max(tn.x, tn.y), tn.z)), result = 1.0;
-    const float k = 16.0;
     // The leaf and its corners are kept while the steps stay inside it, as in trace().
     Leaf leaf = find_leaf(p + t * l);
     float t_exit = cell_exit(leaf, p, inv);
@@ -127,7 +126,7 @@ float others_distance(vec3 p, uint skip, float best) {
 
 // The soft shadow `result` so far, lowered by the instances other than `skip` that the world ray
 // p + s l (l unit, s >= start) enters: each traced by soft_shadow() in its own root units.
-float others_shadow(vec3 p, vec3 l, float start, uint skip, float result) {
+float others_shadow(vec3 p, vec3 l, float start, uint skip, float result, float k) {
     const uint instances = scene_instances;
     vec3 inv = safe_inverse(l);
     uint stack[BVH_MAX_DEPTH];
@@ -148,7 +147,7 @@ float others_shadow(vec3 p, vec3 l, float start, uint skip, float result) {
             select_instance_adf(j);
             vec3 d = world_to_root_vector(j, l);
             float per_world = length(d);  // root units per world unit along l
-            result = min(result, soft_shadow(world_to_root(j, p), d / per_world, start * per_world));
+            result = min(result, soft_shadow(world_to_root(j, p), d / per_world, start * per_world, k));
         }
         if (top == 0u) break;
         node = stack[--top];
@@ -172,6 +171,20 @@ float ambient_occlusion(uint i, vec3 p, vec3 n, bool others, vec3 pw, vec3 nw, f
         weight *= 0.85;
     }
     return clamp(1.0 - 2.5 * occlusion / 0.05, 0.0, 1.0);
+}
+
+// Ambient occlusion at a world point p (unit normal n) from the instances other than `skip`, for
+// surfaces that are not an instance (the host's geometry): the same 5 distances along the normal
+// as ambient_occlusion(), spread over `radius` world units. Only what lies within each
+// distance occludes, so a walk passes over every box farther than that.
+float world_occlusion(vec3 p, vec3 n, float radius, uint skip) {
+    float occlusion = 0.0, weight = 1.0;
+    for (int k = 0; k < 5; ++k) {
+        float h = radius * (0.08 + float(k) / 4.0);
+        occlusion += (h - others_distance(p + h * n, skip, h)) * weight;
+        weight *= 0.85;
+    }
+    return clamp(1.0 - 2.5 * occlusion / radius, 0.0, 1.0);
 }
 
 #endif

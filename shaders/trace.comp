@@ -320,9 +320,10 @@ void main() {
                 vec3 light = key_light(f, r, u);
                 vec3 world_light = similar ? rotate(instance_vec4(i, 4u), light) : light;
                 if (!similar) light = normalize(world_to_root_vector(i, world_light));
-                shadow = soft_shadow(hit + h.normal * 2e-3, light, 2e-3);
+                shadow = soft_shadow(hit + h.normal * 2e-3, light, 2e-3, SOFT_SHADOW_SHARPNESS);
                 if (others && shadow > 0.0)
-                    shadow = others_shadow(world_hit + normal * (2e-3 * s), world_light, 2e-3 * s, i, shadow);
+                    shadow = others_shadow(world_hit + normal * (2e-3 * s), world_light, 2e-3 * s, i, shadow,
+                                           SOFT_SHADOW_SHARPNESS);
                 select_instance_adf(i);
             }
             if ((shaded && (outputs & SHADE_AMBIENT_OCCLUSION) != 0u) || view == VIEW_OCCLUSION)

@@ -3,14 +3,17 @@
 // pipelines) and lends its device to a vkadf Context. One command buffer then
 //   1. traces every ADF instance (Tracer::record, with its own model matrix) into the host's
 //      colour + hw_depth storage images, using the SAME view/projection as the raster pass;
-//   2. rasterizes a ground plane and an orange box into a colour + D32 depth attachment;
-//   3. depth-composites each traced image over it (a full-screen pass that writes
+//   2. lights the host's own geometry with the ADFs' soft shadows and contact occlusion
+//      (HostLighting::record, from a depth pre-pass of the ground plane and an orange box);
+//   3. rasterizes the plane and the box into a colour + D32 depth attachment, multiplying
+//      those factors into their light;
+//   4. depth-composites each traced image over it (a full-screen pass that writes
 //      gl_FragDepth = hw_depth with a LESS test), so occlusion is right both ways.
 // The result is read back and written as a PNG. --probe prints, as JSON, how many pixels
 // show each kind of occlusion (worked out on the CPU from the traced depth and an analytic
 // ray cast of the box and plane) and whether the composite got every one of them right.
 //
-// usage: vkadf-embed [--validation] [--size WxH] [--max-level N] [--probe] -o OUT.png
+// usage: vkadf-embed [--validation] [--size WxH] [--max-level N] [--probe] [--no-host-lighting] -o OUT.png
 //                    [IN.adf|MESH.glb ...]
 #include <algorithm>
 #include <cmath>
@@ -34,6 +37,7 @@
 #include "vkadf/gpu.h"
 #include "vkadf/image.h"
 #include "vkadf/mesh.h"
+#include "vkadf/host_lighting.h"
 #include "vkadf/tracer.h"
 
 // The host's SPIR-V, compiled at build time (samples/embed/CMakeLists.txt); the headers
@@ -64,6 +68,7 @@ Result<void> vk(VkResult result, const char* what) {
 struct Options {
     bool validation = false;
     bool probe = false;
+    bool host_lighting = true;
     glm::ivec2 size{640, 480};
     vkadf::options::MeshBuild build;  // for the meshes built here
     std::string out;
@@ -90,6 +95,8 @@ std::optional<int> parse(int argc, char** argv, Options& o) {
     app.add_flag("--probe", o.probe,
                  "print JSON: pixels of each kind of occlusion, a probe pixel of each and\n"
                  "its colour, pixels the composite got wrong, validation messages");
+    app.add_flag("!--no-host-lighting", o.host_lighting,
+                 "leave the host's plane and box without the ADFs' shadows and occlusion");
     o.build.params.max_level = 7;  // the sample's default: a quicker build than the library's
     options::add_build_options(app, o.build, "Build options, for the meshes built here");
     if (std::optional<int> status = options::parse(app, argc, argv, "vkadf-embed", 2)) return status;
@@ -435,6 +442,7 @@ constexpr float kPlaneHalf = 100.0f;
 const glm::vec3 kPlaneAlbedo(0.25f, 0.40f, 0.65f);  // blue-grey
 const glm::vec3 kBoxAlbedo(1.00f, 0.42f, 0.08f);    // orange
 const glm::vec3 kClearColour(0.247f);               // sRGB-encoded: the tracer's background, linear 0.05
+const glm::vec3 kLight = glm::normalize(glm::vec3(-0.8f, 1.0f, -0.3f));  // raster.frag's, towards the light
 
 // A long box pierces the first ADF's body sideways: its left end, turned towards the camera,
 // is in front of the ADF (hides it), its middle runs inside and behind it (hidden by it).
@@ -577,15 +585,18 @@ struct Instance {
 // Everything the host creates on its device, destroyed in reverse by `destroy` below.
 struct Objects {
     std::vector<vkadf::Adf> adfs;
-    std::vector<vkadf::GpuAdf> gpu_adfs;
+    vkadf::GpuAdf gpu;  // every ADF, in one upload
+    vkadf::HostLightingBinding lighting_binding;
+    Image light;  // the host-lighting pass's output: r shadow, g occlusion
     std::vector<Instance> instances;
     Image colour, depth;  // raster attachments
     Buffer vertices, readback;
-    VkRenderPass render_pass = VK_NULL_HANDLE;
-    VkFramebuffer framebuffer = VK_NULL_HANDLE;
+    VkRenderPass render_pass = VK_NULL_HANDLE, depth_pass = VK_NULL_HANDLE;
+    VkFramebuffer framebuffer = VK_NULL_HANDLE, depth_framebuffer = VK_NULL_HANDLE;
     VkPipelineLayout raster_layout = VK_NULL_HANDLE, composite_layout = VK_NULL_HANDLE;
-    VkPipeline raster = VK_NULL_HANDLE, composite = VK_NULL_HANDLE;
-    VkDescriptorSetLayout composite_set_layout = VK_NULL_HANDLE;
+    VkPipeline raster = VK_NULL_HANDLE, composite = VK_NULL_HANDLE, depth_only = VK_NULL_HANDLE;
+    VkDescriptorSetLayout composite_set_layout = VK_NULL_HANDLE, raster_set_layout = VK_NULL_HANDLE;
+    VkDescriptorSet raster_set = VK_NULL_HANDLE;  // the light image, for raster.frag
     VkDescriptorPool descriptor_pool = VK_NULL_HANDLE;
     VkFence fence = VK_NULL_HANDLE;
     VkCommandBuffer cmd = VK_NULL_HANDLE;
@@ -601,9 +612,12 @@ Result<void> create_render_pass(const Host& host, Objects& o, std::uint32_t w, s
     att[0].stencilStoreOp = VK_ATTACHMENT_STORE_OP_DONT_CARE;
     att[0].initialLayout = VK_IMAGE_LAYOUT_UNDEFINED;
     att[0].finalLayout = VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL;  // read back next
+    // The depth comes from the pre-pass (create_depth_pass), read by the host lighting since.
     att[1] = att[0];
     att[1].format = VK_FORMAT_D32_SFLOAT;
+    att[1].loadOp = VK_ATTACHMENT_LOAD_OP_LOAD;
     att[1].storeOp = VK_ATTACHMENT_STORE_OP_DONT_CARE;
+    att[1].initialLayout = VK_IMAGE_LAYOUT_DEPTH_STENCIL_READ_ONLY_OPTIMAL;
     att[1].finalLayout = VK_IMAGE_LAYOUT_DEPTH_STENCIL_ATTACHMENT_OPTIMAL;
     const VkAttachmentReference colour_ref{0, VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL};
     const VkAttachmentReference depth_ref{1, VK_IMAGE_LAYOUT_DEPTH_STENCIL_ATTACHMENT_OPTIMAL};
@@ -612,14 +626,16 @@ Result<void> create_render_pass(const Host& host, Objects& o, std::uint32_t w, s
     subpass.colorAttachmentCount = 1;
     subpass.pColorAttachments = &colour_ref;
     subpass.pDepthStencilAttachment = &depth_ref;
-    // In: the attachments' layout transitions and clears wait for nothing earlier (fresh
-    // images, one frame). Out: the colour writes before the read-back copy.
+    // In: the depth's layout transition and writes after the host lighting's reads of it (the
+    // pre-pass's own dependency made its writes visible here); the colour is fresh. Out: the
+    // colour writes before the read-back copy.
     VkSubpassDependency deps[2]{};
     deps[0].srcSubpass = VK_SUBPASS_EXTERNAL;
     deps[0].dstSubpass = 0;
     deps[0].srcStageMask = VK_PIPELINE_STAGE_COLOR_ATTACHMENT_OUTPUT_BIT | VK_PIPELINE_STAGE_EARLY_FRAGMENT_TESTS_BIT |
+                           VK_PIPELINE_STAGE_LATE_FRAGMENT_TESTS_BIT | VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT;
+    deps[0].dstStageMask = VK_PIPELINE_STAGE_COLOR_ATTACHMENT_OUTPUT_BIT | VK_PIPELINE_STAGE_EARLY_FRAGMENT_TESTS_BIT |
                            VK_PIPELINE_STAGE_LATE_FRAGMENT_TESTS_BIT;
-    deps[0].dstStageMask = deps[0].srcStageMask;
     deps[0].dstAccessMask = VK_ACCESS_COLOR_ATTACHMENT_WRITE_BIT | VK_ACCESS_COLOR_ATTACHMENT_READ_BIT |
                             VK_ACCESS_DEPTH_STENCIL_ATTACHMENT_WRITE_BIT | VK_ACCESS_DEPTH_STENCIL_ATTACHMENT_READ_BIT;
     deps[1].srcSubpass = 0;
@@ -649,12 +665,74 @@ Result<void> create_render_pass(const Host& host, Objects& o, std::uint32_t w, s
     return vk(vkCreateFramebuffer(host.device, &fci, nullptr, &o.framebuffer), "vkCreateFramebuffer");
 }
 
+// The depth pre-pass: the plane's and the box's depth alone, which the host lighting reads
+// (sampled, depth aspect) before the colour pass draws them again with the same depth.
+Result<void> create_depth_pass(const Host& host, Objects& o, std::uint32_t w, std::uint32_t h) {
+    VkAttachmentDescription att{};
+    att.format = VK_FORMAT_D32_SFLOAT;
+    att.samples = VK_SAMPLE_COUNT_1_BIT;
+    att.loadOp = VK_ATTACHMENT_LOAD_OP_CLEAR;
+    att.storeOp = VK_ATTACHMENT_STORE_OP_STORE;
+    att.stencilLoadOp = VK_ATTACHMENT_LOAD_OP_DONT_CARE;
+    att.stencilStoreOp = VK_ATTACHMENT_STORE_OP_DONT_CARE;
+    att.initialLayout = VK_IMAGE_LAYOUT_UNDEFINED;
+    att.finalLayout = VK_IMAGE_LAYOUT_DEPTH_STENCIL_READ_ONLY_OPTIMAL;
+    const VkAttachmentReference depth_ref{0, VK_IMAGE_LAYOUT_DEPTH_STENCIL_ATTACHMENT_OPTIMAL};
+    VkSubpassDescription subpass{};
+    subpass.pipelineBindPoint = VK_PIPELINE_BIND_POINT_GRAPHICS;
+    subpass.pDepthStencilAttachment = &depth_ref;
+    // In: a fresh image. Out: the depth writes before the host lighting's compute reads and
+    // the colour pass's depth test.
+    VkSubpassDependency deps[2]{};
+    deps[0].srcSubpass = VK_SUBPASS_EXTERNAL;
+    deps[0].dstSubpass = 0;
+    deps[0].srcStageMask = VK_PIPELINE_STAGE_EARLY_FRAGMENT_TESTS_BIT | VK_PIPELINE_STAGE_LATE_FRAGMENT_TESTS_BIT;
+    deps[0].dstStageMask = deps[0].srcStageMask;
+    deps[0].dstAccessMask = VK_ACCESS_DEPTH_STENCIL_ATTACHMENT_WRITE_BIT | VK_ACCESS_DEPTH_STENCIL_ATTACHMENT_READ_BIT;
+    deps[1].srcSubpass = 0;
+    deps[1].dstSubpass = VK_SUBPASS_EXTERNAL;
+    deps[1].srcStageMask = VK_PIPELINE_STAGE_EARLY_FRAGMENT_TESTS_BIT | VK_PIPELINE_STAGE_LATE_FRAGMENT_TESTS_BIT;
+    deps[1].srcAccessMask = VK_ACCESS_DEPTH_STENCIL_ATTACHMENT_WRITE_BIT;
+    deps[1].dstStageMask = VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT | VK_PIPELINE_STAGE_EARLY_FRAGMENT_TESTS_BIT |
+                           VK_PIPELINE_STAGE_LATE_FRAGMENT_TESTS_BIT;
+    deps[1].dstAccessMask = VK_ACCESS_SHADER_READ_BIT | VK_ACCESS_DEPTH_STENCIL_ATTACHMENT_READ_BIT |
+                            VK_ACCESS_DEPTH_STENCIL_ATTACHMENT_WRITE_BIT;
+    VkRenderPassCreateInfo rci{};
+    rci.sType = VK_STRUCTURE_TYPE_RENDER_PASS_CREATE_INFO;
+    rci.attachmentCount = 1;
+    rci.pAttachments = &att;
+    rci.subpassCount = 1;
+    rci.pSubpasses = &subpass;
+    rci.dependencyCount = 2;
+    rci.pDependencies = deps;
+    TRY(vk(vkCreateRenderPass(host.device, &rci, nullptr, &o.depth_pass), "vkCreateRenderPass (depth)"));
+    VkFramebufferCreateInfo fci{};
+    fci.sType = VK_STRUCTURE_TYPE_FRAMEBUFFER_CREATE_INFO;
+    fci.renderPass = o.depth_pass;
+    fci.attachmentCount = 1;
+    fci.pAttachments = &o.depth.view;
+    fci.width = w;
+    fci.height = h;
+    fci.layers = 1;
+    return vk(vkCreateFramebuffer(host.device, &fci, nullptr, &o.depth_framebuffer), "vkCreateFramebuffer (depth)");
+}
+
 // Both pipelines draw in the one subpass, depth test LESS with depth writes: first the
 // geometry, then one full-screen composite per traced ADF.
 Result<void> create_pipelines(const Host& host, Objects& o, std::uint32_t w, std::uint32_t h) {
+    VkDescriptorSetLayoutBinding light_binding{0, VK_DESCRIPTOR_TYPE_STORAGE_IMAGE, 1, VK_SHADER_STAGE_FRAGMENT_BIT,
+                                               nullptr};
+    VkDescriptorSetLayoutCreateInfo light_set{};
+    light_set.sType = VK_STRUCTURE_TYPE_DESCRIPTOR_SET_LAYOUT_CREATE_INFO;
+    light_set.bindingCount = 1;
+    light_set.pBindings = &light_binding;
+    TRY(vk(vkCreateDescriptorSetLayout(host.device, &light_set, nullptr, &o.raster_set_layout),
+           "vkCreateDescriptorSetLayout (raster)"));
     VkPushConstantRange range{VK_SHADER_STAGE_VERTEX_BIT | VK_SHADER_STAGE_FRAGMENT_BIT, 0, sizeof(DrawConstants)};
     VkPipelineLayoutCreateInfo lci{};
     lci.sType = VK_STRUCTURE_TYPE_PIPELINE_LAYOUT_CREATE_INFO;
+    lci.setLayoutCount = 1;
+    lci.pSetLayouts = &o.raster_set_layout;
     lci.pushConstantRangeCount = 1;
     lci.pPushConstantRanges = &range;
     TRY(vk(vkCreatePipelineLayout(host.device, &lci, nullptr, &o.raster_layout), "vkCreatePipelineLayout"));
@@ -722,7 +800,7 @@ Result<void> create_pipelines(const Host& host, Objects& o, std::uint32_t w, std
     depth.sType = VK_STRUCTURE_TYPE_PIPELINE_DEPTH_STENCIL_STATE_CREATE_INFO;
     depth.depthTestEnable = VK_TRUE;
     depth.depthWriteEnable = VK_TRUE;
-    depth.depthCompareOp = VK_COMPARE_OP_LESS;
+    depth.depthCompareOp = VK_COMPARE_OP_LESS_OR_EQUAL;  // the pre-pass drew the same triangles with the same shader
     VkPipelineColorBlendAttachmentState blend_attachment{};
     blend_attachment.colorWriteMask =
         VK_COLOR_COMPONENT_R_BIT | VK_COLOR_COMPONENT_G_BIT | VK_COLOR_COMPONENT_B_BIT | VK_COLOR_COMPONENT_A_BIT;
@@ -762,6 +840,16 @@ Result<void> create_pipelines(const Host& host, Objects& o, std::uint32_t w, std
         status = vk(vkCreateGraphicsPipelines(host.device, VK_NULL_HANDLE, 1, &pci, nullptr, &o.raster),
                     "vkCreateGraphicsPipelines (raster)");
     }
+    if (status) {  // the pre-pass: the vertex shader alone, into the depth pass
+        VkPipelineColorBlendStateCreateInfo no_colour{};
+        no_colour.sType = VK_STRUCTURE_TYPE_PIPELINE_COLOR_BLEND_STATE_CREATE_INFO;
+        VkGraphicsPipelineCreateInfo depth_only = pci;
+        depth_only.stageCount = 1;
+        depth_only.pColorBlendState = &no_colour;
+        depth_only.renderPass = o.depth_pass;
+        status = vk(vkCreateGraphicsPipelines(host.device, VK_NULL_HANDLE, 1, &depth_only, nullptr, &o.depth_only),
+                    "vkCreateGraphicsPipelines (depth pre-pass)");
+    }
     if (status) {
         stages[0].module = modules[2];
         stages[1].module = modules[3];
@@ -777,10 +865,10 @@ Result<void> create_pipelines(const Host& host, Objects& o, std::uint32_t w, std
 
 Result<void> create_composite_sets(const Host& host, Objects& o) {
     const auto n = std::uint32_t(o.instances.size());
-    const VkDescriptorPoolSize size{VK_DESCRIPTOR_TYPE_STORAGE_IMAGE, 2 * n};
+    const VkDescriptorPoolSize size{VK_DESCRIPTOR_TYPE_STORAGE_IMAGE, 2 * n + 1};
     VkDescriptorPoolCreateInfo pci{};
     pci.sType = VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO;
-    pci.maxSets = n;
+    pci.maxSets = n + 1;
     pci.poolSizeCount = 1;
     pci.pPoolSizes = &size;
     TRY(vk(vkCreateDescriptorPool(host.device, &pci, nullptr, &o.descriptor_pool), "vkCreateDescriptorPool"));
@@ -801,6 +889,20 @@ Result<void> create_composite_sets(const Host& host, Objects& o) {
         write.pImageInfo = images;
         vkUpdateDescriptorSets(host.device, 1, &write, 0, nullptr);
     }
+    VkDescriptorSetAllocateInfo ai{};
+    ai.sType = VK_STRUCTURE_TYPE_DESCRIPTOR_SET_ALLOCATE_INFO;
+    ai.descriptorPool = o.descriptor_pool;
+    ai.descriptorSetCount = 1;
+    ai.pSetLayouts = &o.raster_set_layout;
+    TRY(vk(vkAllocateDescriptorSets(host.device, &ai, &o.raster_set), "vkAllocateDescriptorSets (raster)"));
+    const VkDescriptorImageInfo light{VK_NULL_HANDLE, o.light.view, VK_IMAGE_LAYOUT_GENERAL};
+    VkWriteDescriptorSet write{};
+    write.sType = VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET;
+    write.dstSet = o.raster_set;
+    write.descriptorCount = 1;
+    write.descriptorType = VK_DESCRIPTOR_TYPE_STORAGE_IMAGE;
+    write.pImageInfo = &light;
+    vkUpdateDescriptorSets(host.device, 1, &write, 0, nullptr);
     return vkadf::success();
 }
 
@@ -819,58 +921,8 @@ VkImageMemoryBarrier image_barrier(VkImage image, VkImageLayout from, VkImageLay
     return b;
 }
 
-// The whole frame in one command buffer. The read-back buffer holds the composite colour
-// (w*h RGBA8) and then each instance's hw_depth (w*h floats).
-Result<void> record_frame(Objects& o, vkadf::Tracer& tracer, const View& view, const vkadf::TraceCamera& camera,
-                          std::uint32_t w, std::uint32_t h) {
-    VkCommandBuffer cmd = o.cmd;
-    VkCommandBufferBeginInfo bi{};
-    bi.sType = VK_STRUCTURE_TYPE_COMMAND_BUFFER_BEGIN_INFO;
-    bi.flags = VK_COMMAND_BUFFER_USAGE_ONE_TIME_SUBMIT_BIT;
-    TRY(vk(vkBeginCommandBuffer(cmd, &bi), "vkBeginCommandBuffer"));
-
-    // 1. Tracer targets to GENERAL, made available to the compute shader's writes (tracer.h:
-    //    "before"). Fresh images: nothing earlier to wait for, so TOP_OF_PIPE and no access.
-    std::vector<VkImageMemoryBarrier> barriers;
-    for (const Instance& inst : o.instances)
-        for (VkImage image : {inst.colour.image, inst.hw_depth.image})
-            barriers.push_back(image_barrier(image, VK_IMAGE_LAYOUT_UNDEFINED, VK_IMAGE_LAYOUT_GENERAL, 0,
-                                             VK_ACCESS_SHADER_WRITE_BIT));
-    vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, 0, 0, nullptr, 0,
-                         nullptr, std::uint32_t(barriers.size()), barriers.data());
-
-    // 2. One dispatch per instance, each with its own model matrix and the raster's camera.
-    vkadf::TraceOptions options;
-    options.depth = false;  // only colour and hw_depth are bound
-    options.normal = false;
-    options.hw_depth = true;
-    for (const Instance& inst : o.instances)
-        TRY(tracer.record(cmd, inst.binding, o.gpu_adfs[inst.adf], camera, options, inst.model));
-
-    // 3. Tracer writes -> the composite's fragment-shader reads (tracer.h: "after"). Layouts
-    //    stay GENERAL.
-    barriers.clear();
-    for (const Instance& inst : o.instances)
-        for (VkImage image : {inst.colour.image, inst.hw_depth.image})
-            barriers.push_back(image_barrier(image, VK_IMAGE_LAYOUT_GENERAL, VK_IMAGE_LAYOUT_GENERAL,
-                                             VK_ACCESS_SHADER_WRITE_BIT, VK_ACCESS_SHADER_READ_BIT));
-    vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_PIPELINE_STAGE_FRAGMENT_SHADER_BIT, 0, 0,
-                         nullptr, 0, nullptr, std::uint32_t(barriers.size()), barriers.data());
-
-    // 4. The raster pass: plane, box, then the composites (same subpass: draw order and the
-    //    depth test are all the ordering they need).
-    VkClearValue clears[2]{};
-    clears[0].color = {{kClearColour.r, kClearColour.g, kClearColour.b, 1.0f}};  // stored as is (UNORM)
-    clears[1].depthStencil = {1.0f, 0};
-    VkRenderPassBeginInfo rbi{};
-    rbi.sType = VK_STRUCTURE_TYPE_RENDER_PASS_BEGIN_INFO;
-    rbi.renderPass = o.render_pass;
-    rbi.framebuffer = o.framebuffer;
-    rbi.renderArea = {{0, 0}, {w, h}};
-    rbi.clearValueCount = 2;
-    rbi.pClearValues = clears;
-    vkCmdBeginRenderPass(cmd, &rbi, VK_SUBPASS_CONTENTS_INLINE);
-    vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, o.raster);
+// Draws the plane and the box with one pipeline (the pre-pass's or the colour pass's).
+void draw_geometry(VkCommandBuffer cmd, const Objects& o, const View& view) {
     const VkDeviceSize zero = 0;
     vkCmdBindVertexBuffers(cmd, 0, 1, &o.vertices.buffer, &zero);
     struct Object {
@@ -889,6 +941,100 @@ Result<void> record_frame(Objects& o, vkadf::Tracer& tracer, const View& view, c
                            sizeof dc, &dc);
         vkCmdDraw(cmd, ob.count, 1, ob.first, 0);
     }
+}
+
+// Where the ADF instances are, as vkadf takes them.
+std::vector<vkadf::TraceInstance> trace_instances(const Objects& o) {
+    std::vector<vkadf::TraceInstance> instances;
+    for (std::size_t k = 0; k < o.instances.size(); ++k)
+        instances.push_back(
+            {std::uint32_t(o.instances[k].adf), glm::dmat4(o.instances[k].model), std::uint32_t(k), glm::vec3(1.0f)});
+    return instances;
+}
+
+// The whole frame in one command buffer. The read-back buffer holds the composite colour
+// (w*h RGBA8), then each instance's hw_depth (w*h floats), then the host-lighting factors (w*h
+// RGBA8).
+Result<void> record_frame(Objects& o, vkadf::Tracer& tracer, vkadf::HostLighting& lighting, bool host_lighting,
+                          const View& view, const vkadf::TraceCamera& camera, std::uint32_t w, std::uint32_t h) {
+    VkCommandBuffer cmd = o.cmd;
+    VkCommandBufferBeginInfo bi{};
+    bi.sType = VK_STRUCTURE_TYPE_COMMAND_BUFFER_BEGIN_INFO;
+    bi.flags = VK_COMMAND_BUFFER_USAGE_ONE_TIME_SUBMIT_BIT;
+    TRY(vk(vkBeginCommandBuffer(cmd, &bi), "vkBeginCommandBuffer"));
+
+    // 1. Tracer targets to GENERAL, made available to the compute shader's writes (tracer.h:
+    //    "before"). Fresh images: nothing earlier to wait for, so TOP_OF_PIPE and no access.
+    //    The host-lighting output likewise (host_lighting.h: "before").
+    std::vector<VkImageMemoryBarrier> barriers;
+    for (const Instance& inst : o.instances)
+        for (VkImage image : {inst.colour.image, inst.hw_depth.image})
+            barriers.push_back(image_barrier(image, VK_IMAGE_LAYOUT_UNDEFINED, VK_IMAGE_LAYOUT_GENERAL, 0,
+                                             VK_ACCESS_SHADER_WRITE_BIT));
+    barriers.push_back(image_barrier(o.light.image, VK_IMAGE_LAYOUT_UNDEFINED, VK_IMAGE_LAYOUT_GENERAL, 0,
+                                     VK_ACCESS_SHADER_WRITE_BIT));
+    vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, 0, 0, nullptr, 0,
+                         nullptr, std::uint32_t(barriers.size()), barriers.data());
+
+    // 2. The depth pre-pass of the plane and the box; its render pass leaves the depth in
+    //    DEPTH_STENCIL_READ_ONLY_OPTIMAL, visible to compute reads (its outgoing dependency).
+    VkClearValue depth_clear{};
+    depth_clear.depthStencil = {1.0f, 0};
+    VkRenderPassBeginInfo dbi{};
+    dbi.sType = VK_STRUCTURE_TYPE_RENDER_PASS_BEGIN_INFO;
+    dbi.renderPass = o.depth_pass;
+    dbi.framebuffer = o.depth_framebuffer;
+    dbi.renderArea = {{0, 0}, {w, h}};
+    dbi.clearValueCount = 1;
+    dbi.pClearValues = &depth_clear;
+    vkCmdBeginRenderPass(cmd, &dbi, VK_SUBPASS_CONTENTS_INLINE);
+    vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, o.depth_only);
+    draw_geometry(cmd, o, view);
+    vkCmdEndRenderPass(cmd);
+
+    // 3. One dispatch per instance (each into its own targets, composited below) with the
+    //    raster's camera; then the host lighting of the plane and the box by all instances,
+    //    from the pre-pass's depth (normals derived from it), towards raster.frag's light.
+    vkadf::TraceOptions options;
+    options.depth = false;  // only colour and hw_depth are bound
+    options.normal = false;
+    options.hw_depth = true;
+    const std::vector<vkadf::TraceInstance> instances = trace_instances(o);
+    for (std::size_t k = 0; k < o.instances.size(); ++k)
+        TRY(tracer.record(cmd, o.instances[k].binding, o.gpu, camera, options, std::span(&instances[k], 1)));
+    vkadf::HostLightingOptions light;
+    light.light_direction = kLight;
+    light.soft_shadows = light.ambient_occlusion = host_lighting;  // off: every factor 1
+    TRY(lighting.record(cmd, o.lighting_binding, o.gpu, view.view, view.projection, light, instances));
+
+    // 4. Tracer and host-lighting writes -> the fragment shaders' reads (tracer.h and
+    //    host_lighting.h: "after"). Layouts stay GENERAL.
+    barriers.clear();
+    barriers.push_back(image_barrier(o.light.image, VK_IMAGE_LAYOUT_GENERAL, VK_IMAGE_LAYOUT_GENERAL,
+                                     VK_ACCESS_SHADER_WRITE_BIT, VK_ACCESS_SHADER_READ_BIT));
+    for (const Instance& inst : o.instances)
+        for (VkImage image : {inst.colour.image, inst.hw_depth.image})
+            barriers.push_back(image_barrier(image, VK_IMAGE_LAYOUT_GENERAL, VK_IMAGE_LAYOUT_GENERAL,
+                                             VK_ACCESS_SHADER_WRITE_BIT, VK_ACCESS_SHADER_READ_BIT));
+    vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_PIPELINE_STAGE_FRAGMENT_SHADER_BIT, 0, 0,
+                         nullptr, 0, nullptr, std::uint32_t(barriers.size()), barriers.data());
+
+    // 5. The raster pass: plane, box (lit with the factors), then the composites (same
+    //    subpass: draw order and the depth test are all the ordering they need).
+    VkClearValue clears[2]{};
+    clears[0].color = {{kClearColour.r, kClearColour.g, kClearColour.b, 1.0f}};  // stored as is (UNORM)
+    clears[1].depthStencil = {1.0f, 0};
+    VkRenderPassBeginInfo rbi{};
+    rbi.sType = VK_STRUCTURE_TYPE_RENDER_PASS_BEGIN_INFO;
+    rbi.renderPass = o.render_pass;
+    rbi.framebuffer = o.framebuffer;
+    rbi.renderArea = {{0, 0}, {w, h}};
+    rbi.clearValueCount = 2;
+    rbi.pClearValues = clears;
+    vkCmdBeginRenderPass(cmd, &rbi, VK_SUBPASS_CONTENTS_INLINE);
+    vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, o.raster);
+    vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, o.raster_layout, 0, 1, &o.raster_set, 0, nullptr);
+    draw_geometry(cmd, o, view);
     vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, o.composite);
     for (const Instance& inst : o.instances) {
         vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, o.composite_layout, 0, 1, &inst.composite_set, 0,
@@ -897,9 +1043,12 @@ Result<void> record_frame(Objects& o, vkadf::Tracer& tracer, const View& view, c
     }
     vkCmdEndRenderPass(cmd);  // colour -> TRANSFER_SRC_OPTIMAL, ordered by the subpass dependency
 
-    // 5. Read back the composite and (for --probe) each traced hw_depth, which goes from the
-    //    composite's reads to TRANSFER_SRC_OPTIMAL first; then make the copies host-visible.
+    // 6. Read back the composite and (for --probe) each traced hw_depth and the host-lighting
+    //    factors, which go from the fragment shaders' reads to TRANSFER_SRC_OPTIMAL first; then
+    //    make the copies host-visible.
     barriers.clear();
+    barriers.push_back(image_barrier(o.light.image, VK_IMAGE_LAYOUT_GENERAL, VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL,
+                                     VK_ACCESS_SHADER_READ_BIT, VK_ACCESS_TRANSFER_READ_BIT));
     for (const Instance& inst : o.instances)
         barriers.push_back(image_barrier(inst.hw_depth.image, VK_IMAGE_LAYOUT_GENERAL,
                                          VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, VK_ACCESS_SHADER_READ_BIT,
@@ -915,6 +1064,8 @@ Result<void> record_frame(Objects& o, vkadf::Tracer& tracer, const View& view, c
         vkCmdCopyImageToBuffer(cmd, o.instances[k].hw_depth.image, VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL,
                                o.readback.buffer, 1, &copy);
     }
+    copy.bufferOffset = VkDeviceSize(w) * h * 4 * (1 + o.instances.size());
+    vkCmdCopyImageToBuffer(cmd, o.light.image, VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, o.readback.buffer, 1, &copy);
     VkBufferMemoryBarrier to_host{};
     to_host.sType = VK_STRUCTURE_TYPE_BUFFER_MEMORY_BARRIER;
     to_host.srcAccessMask = VK_ACCESS_TRANSFER_WRITE_BIT;
@@ -931,7 +1082,8 @@ Result<void> record_frame(Objects& o, vkadf::Tracer& tracer, const View& view, c
 // Runs the whole program on an already created host device; `o` and `context` are left
 // for main to tear down in order. `report` receives the --probe JSON (without its end).
 Result<void> run(const Options& opt, Host& host, Objects& o, std::unique_ptr<vkadf::Context>& context,
-                 std::unique_ptr<vkadf::Tracer>& tracer, std::string& report) {
+                 std::unique_ptr<vkadf::Tracer>& tracer, std::unique_ptr<vkadf::HostLighting>& lighting,
+                 std::string& report) {
     const std::uint32_t w = std::uint32_t(opt.size.x), h = std::uint32_t(opt.size.y);
 
     // Lend the device to vkadf.
@@ -949,16 +1101,19 @@ Result<void> run(const Options& opt, Host& host, Objects& o, std::unique_ptr<vka
     auto made_tracer = vkadf::Tracer::create(*context);
     if (!made_tracer) return made_tracer.error();
     tracer = std::move(made_tracer.value());
+    auto made_lighting = vkadf::HostLighting::create(*context);
+    if (!made_lighting) return made_lighting.error();
+    lighting = std::move(made_lighting.value());
 
-    // The ADFs: one upload each; a single ADF is placed twice (two instances, one upload).
+    // The ADFs, in one upload; a single ADF is placed twice (two instances of it).
     for (const std::string& path : opt.inputs) {
         auto adf = load_or_build(path, opt.build);
         if (!adf) return Error{path + ": " + adf.message()};
-        auto gpu = vkadf::upload_adf(*context, *adf);
-        if (!gpu) return Error{path + ": " + gpu.message()};
-        o.gpu_adfs.push_back(*gpu);
         o.adfs.push_back(std::move(adf.value()));
     }
+    auto gpu = vkadf::upload_adfs(*context, o.adfs);
+    if (!gpu) return Error{"uploading the ADFs: " + gpu.message()};
+    o.gpu = *gpu;
     const int copies = o.adfs.size() == 1 ? 2 : 1;
     for (std::size_t a = 0; a < o.adfs.size(); ++a)
         for (int c = 0; c < copies; ++c) {
@@ -983,7 +1138,7 @@ Result<void> run(const Options& opt, Host& host, Objects& o, std::unique_ptr<vka
         targets.hw_depth = {inst.hw_depth.view, VK_FORMAT_R32_SFLOAT};
         targets.width = w;
         targets.height = h;
-        auto binding = tracer->bind(o.gpu_adfs[inst.adf], targets);
+        auto binding = tracer->bind(o.gpu, targets);
         if (!binding) return binding.error();
         inst.binding = *binding;
     }
@@ -992,21 +1147,37 @@ Result<void> run(const Options& opt, Host& host, Objects& o, std::unique_ptr<vka
                                VK_IMAGE_ASPECT_COLOR_BIT, w, h);
     if (!colour) return colour.error();
     o.colour = *colour;
-    auto depth = create_image(host, VK_FORMAT_D32_SFLOAT, VK_IMAGE_USAGE_DEPTH_STENCIL_ATTACHMENT_BIT,
+    auto depth = create_image(host, VK_FORMAT_D32_SFLOAT,
+                              VK_IMAGE_USAGE_DEPTH_STENCIL_ATTACHMENT_BIT | VK_IMAGE_USAGE_SAMPLED_BIT,
                               VK_IMAGE_ASPECT_DEPTH_BIT, w, h);
     if (!depth) return depth.error();
     o.depth = *depth;
+    auto light =
+        create_image(host, VK_FORMAT_R8G8B8A8_UNORM, VK_IMAGE_USAGE_STORAGE_BIT | VK_IMAGE_USAGE_TRANSFER_SRC_BIT,
+                     VK_IMAGE_ASPECT_COLOR_BIT, w, h);
+    if (!light) return light.error();
+    o.light = *light;
+    vkadf::HostLightingTargets lighting_targets;
+    lighting_targets.width = w;
+    lighting_targets.height = h;
+    lighting_targets.depth = o.depth.view;
+    lighting_targets.depth_layout = VK_IMAGE_LAYOUT_DEPTH_STENCIL_READ_ONLY_OPTIMAL;
+    lighting_targets.output = {o.light.view, VK_FORMAT_R8G8B8A8_UNORM};
+    auto lighting_binding = lighting->bind(o.gpu, lighting_targets, std::uint32_t(o.instances.size()));
+    if (!lighting_binding) return lighting_binding.error();
+    o.lighting_binding = *lighting_binding;
     const std::vector<Vertex> vertices = scene_vertices();
     auto vb = create_buffer(host, vertices.size() * sizeof(Vertex), VK_BUFFER_USAGE_VERTEX_BUFFER_BIT);
     if (!vb) return vb.error();
     o.vertices = *vb;
     std::memcpy(o.vertices.mapped, vertices.data(), vertices.size() * sizeof(Vertex));
     const VkDeviceSize plane_bytes = VkDeviceSize(w) * h * 4;
-    auto rb = create_buffer(host, plane_bytes * (1 + o.instances.size()), VK_BUFFER_USAGE_TRANSFER_DST_BIT);
+    auto rb = create_buffer(host, plane_bytes * (2 + o.instances.size()), VK_BUFFER_USAGE_TRANSFER_DST_BIT);
     if (!rb) return rb.error();
     o.readback = *rb;
 
     TRY(create_render_pass(host, o, w, h));
+    TRY(create_depth_pass(host, o, w, h));
     TRY(create_pipelines(host, o, w, h));
     TRY(create_composite_sets(host, o));
 
@@ -1024,7 +1195,7 @@ Result<void> run(const Options& opt, Host& host, Objects& o, std::unique_ptr<vka
     VkFenceCreateInfo fci{};
     fci.sType = VK_STRUCTURE_TYPE_FENCE_CREATE_INFO;
     TRY(vk(vkCreateFence(host.device, &fci, nullptr, &o.fence), "vkCreateFence"));
-    TRY(record_frame(o, *tracer, view, *camera, w, h));
+    TRY(record_frame(o, *tracer, *lighting, opt.host_lighting, view, *camera, w, h));
     VkSubmitInfo si{};
     si.sType = VK_STRUCTURE_TYPE_SUBMIT_INFO;
     si.commandBufferCount = 1;
@@ -1040,19 +1211,30 @@ Result<void> run(const Options& opt, Host& host, Objects& o, std::unique_ptr<vka
         for (std::size_t k = 0; k < hw_depths.size(); ++k)
             std::memcpy(hw_depths[k].data(), bytes + plane_bytes * (1 + k), plane_bytes);
         report = probe_report(view, w, h, rgba, hw_depths);
+        // The host lighting's factors over the host's pixels (those the pre-pass drew).
+        const std::uint8_t* light_bytes = bytes + plane_bytes * (1 + o.instances.size());
+        std::size_t shadowed = 0, occluded = 0;
+        for (std::size_t p = 0; p < std::size_t(w) * h; ++p) {
+            shadowed += light_bytes[4 * p] < 128;
+            occluded += light_bytes[4 * p + 1] < 200;
+        }
+        report += ", \"host_lighting\": {\"on\": " + std::string(opt.host_lighting ? "true" : "false") +
+                  ", \"shadowed_pixels\": " + std::to_string(shadowed) +
+                  ", \"occluded_pixels\": " + std::to_string(occluded) + "}";
     }
     return vkadf::success();
 }
 
 // vkadf's objects first (bindings, tracer, ADFs, then the Context), then the host's own.
-void teardown(Host& host, Objects& o, std::unique_ptr<vkadf::Context>& context,
-              std::unique_ptr<vkadf::Tracer>& tracer) {
+void teardown(Host& host, Objects& o, std::unique_ptr<vkadf::Context>& context, std::unique_ptr<vkadf::Tracer>& tracer,
+              std::unique_ptr<vkadf::HostLighting>& lighting) {
     if (host.device) vkDeviceWaitIdle(host.device);
     for (Instance& inst : o.instances)
         if (tracer) tracer->unbind(inst.binding);
+    if (lighting) lighting->unbind(o.lighting_binding);
     tracer.reset();
-    if (context)
-        for (vkadf::GpuAdf& g : o.gpu_adfs) vkadf::destroy_gpu_adf(*context, g);
+    lighting.reset();
+    if (context) vkadf::destroy_gpu_adf(*context, o.gpu);
     context.reset();
     if (host.device) {
         for (Instance& inst : o.instances) {
@@ -1061,17 +1243,22 @@ void teardown(Host& host, Objects& o, std::unique_ptr<vkadf::Context>& context,
         }
         destroy(host, o.colour);
         destroy(host, o.depth);
+        destroy(host, o.light);
         destroy(host, o.vertices);
         destroy(host, o.readback);
         vkDestroyFence(host.device, o.fence, nullptr);
         vkDestroyPipeline(host.device, o.raster, nullptr);
         vkDestroyPipeline(host.device, o.composite, nullptr);
+        vkDestroyPipeline(host.device, o.depth_only, nullptr);
         vkDestroyPipelineLayout(host.device, o.raster_layout, nullptr);
         vkDestroyPipelineLayout(host.device, o.composite_layout, nullptr);
         vkDestroyDescriptorPool(host.device, o.descriptor_pool, nullptr);  // frees the sets
         vkDestroyDescriptorSetLayout(host.device, o.composite_set_layout, nullptr);
+        vkDestroyDescriptorSetLayout(host.device, o.raster_set_layout, nullptr);
         vkDestroyFramebuffer(host.device, o.framebuffer, nullptr);
+        vkDestroyFramebuffer(host.device, o.depth_framebuffer, nullptr);
         vkDestroyRenderPass(host.device, o.render_pass, nullptr);
+        vkDestroyRenderPass(host.device, o.depth_pass, nullptr);
         // o.cmd goes with the command pool
     }
     host.destroy();
@@ -1086,10 +1273,11 @@ int main(int argc, char** argv) {
     Objects objects;
     std::unique_ptr<vkadf::Context> context;
     std::unique_ptr<vkadf::Tracer> tracer;
+    std::unique_ptr<vkadf::HostLighting> lighting;
     std::string report;
     Result<void> status = host.create(options.validation);
-    if (status) status = run(options, host, objects, context, tracer, report);
-    teardown(host, objects, context, tracer);  // validation may still speak here
+    if (status) status = run(options, host, objects, context, tracer, lighting, report);
+    teardown(host, objects, context, tracer, lighting);  // validation may still speak here
     if (!status) {
         std::fprintf(stderr, "vkadf-embed: %s\n", status.message().c_str());
         return 1;

@@ -24,7 +24,8 @@ Result<ComputePipeline> create_compute_pipeline(Context& context, const std::vec
 
     std::vector<VkDescriptorSetLayoutBinding> layout_bindings;
     for (std::uint32_t i = 0; i < bindings.size(); ++i)
-        layout_bindings.push_back({i, bindings[i], 1, VK_SHADER_STAGE_COMPUTE_BIT, nullptr});
+        if (bindings[i] != kUnusedBinding)
+            layout_bindings.push_back({i, bindings[i], 1, VK_SHADER_STAGE_COMPUTE_BIT, nullptr});
     VkDescriptorSetLayoutCreateInfo set_info{};
     set_info.sType = VK_STRUCTURE_TYPE_DESCRIPTOR_SET_LAYOUT_CREATE_INFO;
     set_info.bindingCount = std::uint32_t(layout_bindings.size());

@@ -42,7 +42,8 @@ inline std::uint32_t pipeline_variant(const GpuAdf& adf, bool effects = false, b
 
 // The layouts and shader modules of one shader; its pipelines are made by ensure_variant, for
 // the variants in use only (llvmpipe compiles each for a while and keeps the code). `bindings`
-// are the descriptor types of bindings 0..N-1.
+// are the descriptor types of bindings 0..N-1 (kUnusedBinding: a number the shader leaves out).
+inline constexpr VkDescriptorType kUnusedBinding = VK_DESCRIPTOR_TYPE_MAX_ENUM;
 Result<ComputePipeline> create_compute_pipeline(Context& context, const std::vector<SpirvModule>& modules,
                                                 const std::vector<VkDescriptorType>& bindings,
                                                 std::uint32_t push_constant_bytes);

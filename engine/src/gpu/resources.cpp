@@ -208,6 +208,19 @@ void buffer_barrier(VkCommandBuffer cmd, VkBuffer buffer, VkPipelineStageFlags s
     vkCmdPipelineBarrier(cmd, src_stage, dst_stage, 0, 0, nullptr, 1, &barrier, 0, nullptr);
 }
 
+void record_buffer_updates(VkCommandBuffer cmd, std::span<const BufferUpdate> updates) {
+    vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_PIPELINE_STAGE_TRANSFER_BIT, 0, 0, nullptr, 0,
+                         nullptr, 0, nullptr);
+    constexpr std::size_t kUpdateLimit = 65536;  // vkCmdUpdateBuffer's most bytes per call
+    for (const BufferUpdate& u : updates)
+        for (std::size_t offset = 0; offset < u.bytes; offset += kUpdateLimit)
+            vkCmdUpdateBuffer(cmd, u.buffer, offset, std::min(kUpdateLimit, u.bytes - offset),
+                              static_cast<const std::uint8_t*>(u.data) + offset);
+    for (const BufferUpdate& u : updates)
+        buffer_barrier(cmd, u.buffer, VK_PIPELINE_STAGE_TRANSFER_BIT, VK_ACCESS_TRANSFER_WRITE_BIT,
+                       VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_ACCESS_SHADER_READ_BIT);
+}
+
 Result<GpuBuffer> upload_buffer(Context& context, const void* data, VkDeviceSize size, VkBufferUsageFlags usage,
                                 const char* what) {
     if (data == nullptr && size > 0) return Error{std::string("cannot upload the ") + what + ": no data given"};

@@ -14,6 +14,7 @@
 #pragma once
 
 #include <cstdint>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -72,6 +73,17 @@ Result<void> read_buffer(Context& context, const GpuBuffer& buffer, std::vector<
 // A pipeline barrier for a whole buffer (memory dependency, no queue-family transfer).
 void buffer_barrier(VkCommandBuffer cmd, VkBuffer buffer, VkPipelineStageFlags src_stage, VkAccessFlags src_access,
                     VkPipelineStageFlags dst_stage, VkAccessFlags dst_access);
+
+// Writes a frame's small data into device buffers from the command buffer (vkCmdUpdateBuffer,
+// in pieces of its 64 KiB limit), so that it is ordered with the frames on the queue: after an
+// execution barrier COMPUTE_SHADER -> TRANSFER (a write after earlier dispatches' reads needs no
+// more) and before a TRANSFER_WRITE -> COMPUTE_SHADER / SHADER_READ barrier on each buffer.
+struct BufferUpdate {
+    VkBuffer buffer = VK_NULL_HANDLE;
+    const void* data = nullptr;
+    std::size_t bytes = 0;
+};
+void record_buffer_updates(VkCommandBuffer cmd, std::span<const BufferUpdate> updates);
 
 // ---- Images ---------------------------------------------------------------------------------
 

@@ -558,23 +558,13 @@ Result<void> Tracer::record(VkCommandBuffer cmd, const TraceBinding& binding, co
                                 options.first_timestamp + i);
     };
     stamp(0);
-    // The frame's data goes into the binding's buffers through the command buffer, so that it is
-    // ordered with the frames on the queue: first after every earlier dispatch that read them
-    // (an execution dependency is enough for a write after a read), then before these.
-    vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_PIPELINE_STAGE_TRANSFER_BIT, 0, 0, nullptr, 0,
-                         nullptr, 0, nullptr);
-    constexpr std::size_t kUpdateLimit = 65536;  // vkCmdUpdateBuffer's most bytes per call
-    auto update = [&](VkBuffer buffer, const void* data, std::size_t bytes) {
-        for (std::size_t offset = 0; offset < bytes; offset += kUpdateLimit)
-            vkCmdUpdateBuffer(cmd, buffer, offset, std::min(kUpdateLimit, bytes - offset),
-                              static_cast<const std::uint8_t*>(data) + offset);
-    };
-    update(binding.tiles.buffer, tiles.codes.data(), tiles.codes.size() * sizeof(std::uint32_t));
-    update(binding.instances.buffer, frame->records.data(), frame->records.size() * sizeof(glm::uvec4));
-    update(binding.bvh.buffer, frame->bvh.data(), frame->bvh.size() * sizeof(glm::uvec4));
-    for (VkBuffer buffer : {binding.tiles.buffer, binding.instances.buffer, binding.bvh.buffer})
-        buffer_barrier(cmd, buffer, VK_PIPELINE_STAGE_TRANSFER_BIT, VK_ACCESS_TRANSFER_WRITE_BIT,
-                       VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_ACCESS_SHADER_READ_BIT);
+    // The frame's data goes into the binding's buffers through the command buffer, ordered with
+    // the frames on the queue.
+    const BufferUpdate updates[] = {
+        {binding.tiles.buffer, tiles.codes.data(), tiles.codes.size() * sizeof(std::uint32_t)},
+        {binding.instances.buffer, frame->records.data(), frame->records.size() * sizeof(glm::uvec4)},
+        {binding.bvh.buffer, frame->bvh.data(), frame->bvh.size() * sizeof(glm::uvec4)}};
+    record_buffer_updates(cmd, updates);
     stamp(1);
 
     vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, impl_->pipeline.layout, 0, 1, &binding.set, 0,
