@@ -229,6 +229,7 @@ VKADF_CONST BINDING_TILES = 8u;    // trace: uniform texel buffer R32_UINT, the 
 VKADF_CONST BINDING_INSTANCES = 9u;    // trace: uniform texel buffer R32G32B32A32_UINT, instance records (below)
 VKADF_CONST BINDING_BVH = 10u;         // trace: uniform texel buffer R32G32B32A32_UINT, the instances' BVH (below)
 VKADF_CONST BINDING_INSTANCE_ID = 11u; // trace: storage image r32ui, instance of the hit (below)
+VKADF_CONST BINDING_FRAME = 12u;       // trace: uniform buffer TraceFrame (replayable frames; below)
 VKADF_CONST BINDING_PROBE_POINTS = 3u;   // probe: storage buffer vec4 (world xyz)
 VKADF_CONST BINDING_PROBE_RESULTS = 4u;  // probe: storage buffer vec4 (distance, gradient)
 VKADF_CONST BINDING_PROBE_CELLS = 5u;    // probe: storage buffer uvec4 (leaf level, cell position)
@@ -237,8 +238,8 @@ VKADF_CONST BINDING_PROBE_CELLS = 5u;    // probe: storage buffer uvec4 (leaf le
 // format (GRADIENTS_*) and, for the tracer, whether the shading effects (soft shadows, ambient
 // occlusion) are compiled in and whether it traces at all (misses only: the tiles whose rays
 // cannot reach a cell that can hold the surface). Pipeline i of a shader has mode i % MODE_COUNT, gradient
-// format (i / MODE_COUNT) % 2, effects (i / (2 MODE_COUNT)) % 2 and misses-only
-// i / (4 MODE_COUNT). Both are variants of their own because lavapipe runs every instruction
+// format (i / MODE_COUNT) % 2, effects (i / (2 MODE_COUNT)) % 2, misses-only
+// (i / (4 MODE_COUNT)) % 2. Both are variants of their own because lavapipe runs every instruction
 // that is compiled in, under a mask, even where no lane needs it: an if skips nothing, and a
 // loop runs its body at least once (7 ms of a 512² frame for the effects; a tile of misses
 // costs the tracer's whole code once).
@@ -248,7 +249,10 @@ VKADF_CONST SPEC_EFFECTS = 2u;
 VKADF_CONST SPEC_MISSES_ONLY = 3u;
 // Not a variant: one value per device, whether halves are decoded exactly (numerics.glsl).
 VKADF_CONST SPEC_EXACT_HALVES = 4u;
-VKADF_CONST PIPELINE_VARIANTS = 8u * MODE_COUNT;
+// The tracer of replayable frames (i / (8 MODE_COUNT)): its camera and tile counts come from the
+// binding's frame buffer (TraceFrame, below), not from push constants.
+VKADF_CONST SPEC_FRAME_FROM_BUFFER = 5u;
+VKADF_CONST PIPELINE_VARIANTS = 16u * MODE_COUNT;
 
 // ---- Tracer ---------------------------------------------------------------------------------
 VKADF_CONST VIEW_SHADED = 0u;
@@ -295,6 +299,13 @@ struct TraceParams {
                     // as uint bits: workgroup g renders the tile of entry w + g.x
     uvec4 size;     // x: width, y: height, z: steps_and_view(),
                     // w: output and shading flags (OUTPUT_*, SHADE_*, TRACE_*)
+};
+
+// A replayable frame's parameters (Tracer::write_frame), in the binding's host-visible uniform
+// buffer: the push constants of an ordinary frame, and where the tile list's parts start.
+struct TraceFrame {
+    TraceParams params;  // up.w: 0 (the traced tiles start the list)
+    uvec4 tiles;         // x: traced tiles (the misses start there), y: all tiles
 };
 
 // Push constants of probe.comp: reconstruct at a list of world points.

@@ -10,9 +10,15 @@
 #include "scene.glsl"
 #include "shading.glsl"
 
-layout(push_constant) uniform Push { TraceParams params; };
 layout(constant_id = 2) const bool EFFECTS = false;       // SPEC_EFFECTS
 layout(constant_id = 3) const bool MISSES_ONLY = false;   // SPEC_MISSES_ONLY: no tracing at all
+layout(constant_id = 5) const bool FRAME_FROM_BUFFER = false;  // SPEC_FRAME_FROM_BUFFER: replayable frames
+
+// The frame's camera and counts: pushed with each dispatch, or, for a command buffer recorded
+// once and replayed, read from the binding's frame buffer that the host rewrites between frames.
+layout(push_constant) uniform Push { TraceParams pushed; };
+layout(set = 0, binding = BINDING_FRAME, std140) uniform Frame { TraceFrame frame; };
+TraceParams params;
 
 // One workgroup per 8x8 tile, as 64 invocations in Morton order: lavapipe's SIMD groups are 8
 // consecutive invocations, which then cover a compact 4x2 block of pixels (rays that walk
@@ -256,6 +262,12 @@ SceneHit trace_scene(vec3 D, float x, float y) {
 }
 
 void main() {
+    if (FRAME_FROM_BUFFER) {
+        params = frame.params;
+        if (MISSES_ONLY) params.up.w = uintBitsToFloat(frame.tiles.x);  // the misses follow the traced tiles
+    } else {
+        params = pushed;
+    }
     uvec2 pixel = tile_pixel();
     scene_instances = floatBitsToUint(params.right.w);
     uint width = params.size.x, height = params.size.y;

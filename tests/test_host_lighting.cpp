@@ -171,9 +171,10 @@ TEST(HostLighting, MatchesExactShadowRaysInTheHardShadowLimit) {
         lit_but_not += gpu && !exact;
     }
     const double agreement = double(agree) / double(plane);
-    std::printf("host lighting, hard-shadow limit: %zu plane pixels, %zu in shadow, agreement %.4f "
-                "(%zu shadowed only by the ADF)\n",
-                plane, shadowed, agreement, lit_but_not);
+    std::printf(
+        "host lighting, hard-shadow limit: %zu plane pixels, %zu in shadow, agreement %.4f "
+        "(%zu shadowed only by the ADF)\n",
+        plane, shadowed, agreement, lit_but_not);
     ASSERT_GT(plane, kSize * kSize / 2);
     EXPECT_GT(shadowed, plane / 50) << "the shadow must be there to be compared";
     EXPECT_GE(agreement, 0.99) << "the issue's goal: >= 99% of the host's pixels";
@@ -223,9 +224,10 @@ TEST(HostLighting, OccludesNearContactOnlyAndDerivesNormalsFromDepth) {
             near_sum += given[4 * p + 1] / 255.0;
         }
     }
-    std::printf("host lighting, occlusion: %zu far pixels (%zu open), %zu under the bunny's box (mean %.3f); "
-                "derived vs given normals: %zu of %zu pixels within 2/255\n",
-                far, far_open, near, near ? near_sum / double(near) : 0.0, same, plane);
+    std::printf(
+        "host lighting, occlusion: %zu far pixels (%zu open), %zu under the bunny's box (mean %.3f); "
+        "derived vs given normals: %zu of %zu pixels within 2/255\n",
+        far, far_open, near, near ? near_sum / double(near) : 0.0, same, plane);
     ASSERT_GT(far, 100u);
     ASSERT_GT(near, 20u);
     EXPECT_EQ(far_open, far) << "nothing within the radius: open";
@@ -246,8 +248,9 @@ TEST(HostLighting, EveryInstanceCastsItsShadow) {
     const TraceInstance first{0, g.model, 1, glm::vec3(1.0f)};
     // Non-uniformly scaled: traced conservatively in its own root units like the tracer's.
     const TraceInstance second{
-        0, glm::scale(glm::translate(glm::dmat4(1.0), glm::dvec3(-shift, 0.0, -shift)), glm::dvec3(1.0, 0.6, 1.3)) *
-               g.model,
+        0,
+        glm::scale(glm::translate(glm::dmat4(1.0), glm::dvec3(-shift, 0.0, -shift)), glm::dvec3(1.0, 0.6, 1.3)) *
+            g.model,
         2, glm::vec3(1.0f)};
     const TraceInstance both[] = {first, second};
     const std::vector<std::uint8_t> one = run(pass, g, options, std::span(&first, 1));

@@ -3,13 +3,16 @@
 // of the flattened scene gives, each ADF must read as it reads alone, moving one instance may
 // change only its own pixels, and bad instances are refused before anything is recorded.
 #include <cmath>
+#include <cstring>
 #include <deque>
 #include <random>
 
 #include <glm/gtc/matrix_transform.hpp>
 #include <gtest/gtest.h>
 
+#include "gpu/context_internal.h"
 #include "gpu/frame_plan.h"
+#include "gpu/resources.h"
 #include "shaders/layout.h"
 #include "support.h"
 #include "vkadf/analytic.h"
@@ -265,6 +268,114 @@ TEST(Scene, MovingOneInstanceChangesOnlyItsOwnPixels) {
     }
     EXPECT_GT(changed, 100u);
     test::expect_validation_clean(*gpu->context);
+}
+
+// A command buffer recorded once (record_replayable) and submitted again after write_frame()
+// with a new camera and moved instances renders what record() renders for them, bit for bit,
+// under validation; so does a frame with culling off, and one that culls every tile.
+TEST(Scene, AReplayedCommandBufferRendersWhatRecordRendersForTheNewFrame) {
+    auto gpu = make_gpu();
+    ASSERT_TRUE(gpu);
+    Context& context = *gpu->context;
+    const std::vector<Adf> adfs = {bunny(6), sphere(5)};
+    GpuAdf& uploaded = upload(*gpu, adfs);
+    std::vector<TraceInstance> instances = {{0, place({0, 0, 0}, 0.3, {0, 1, 0}, 1.0), 10, glm::vec3(1.0f)},
+                                            {1, place({9, 3, 0}, 0.0, {0, 1, 0}, 4.0), 11, glm::vec3(1.0f, 0.5f, 0.5f)},
+                                            {0, place({-9, 0, 2}, 2.0, {0, 1, 0}, 0.8), 12, glm::vec3(1.0f)}};
+    TraceOptions options;
+    options.normal = false;
+    options.instance = true;
+
+    // The host's targets, a replayable binding, and its command buffer, recorded once.
+    std::vector<GpuImage> images;
+    for (VkFormat format : {VK_FORMAT_R8G8B8A8_UNORM, VK_FORMAT_R32_SFLOAT, VK_FORMAT_R32_UINT}) {
+        auto image = create_image(context, VK_IMAGE_TYPE_2D, format, {kSize, kSize, 1},
+                                  VK_IMAGE_USAGE_STORAGE_BIT | VK_IMAGE_USAGE_TRANSFER_SRC_BIT, "replay target");
+        ASSERT_TRUE(image) << image.message();
+        images.push_back(*image);
+    }
+    TraceTargets targets;
+    targets.width = targets.height = kSize;
+    targets.colour = {images[0].view, VK_FORMAT_R8G8B8A8_UNORM};
+    targets.depth = {images[1].view, VK_FORMAT_R32_SFLOAT};
+    targets.instance = {images[2].view, VK_FORMAT_R32_UINT};
+    auto binding = gpu->tracer->bind(uploaded, targets, 3, Recording::replayable);
+    ASSERT_TRUE(binding) << binding.message();
+    const VkDeviceSize plane = VkDeviceSize(kSize) * kSize * 4;
+    auto readback = create_host_buffer(context, 3 * plane, VK_BUFFER_USAGE_TRANSFER_DST_BIT, "replay read-back");
+    ASSERT_TRUE(readback) << readback.message();
+    VkCommandPoolCreateInfo pool_info{VK_STRUCTURE_TYPE_COMMAND_POOL_CREATE_INFO, nullptr, 0, context.queue_family()};
+    VkCommandPool pool = VK_NULL_HANDLE;
+    ASSERT_EQ(vkCreateCommandPool(context.device(), &pool_info, nullptr, &pool), VK_SUCCESS);
+    VkCommandBufferAllocateInfo alloc{VK_STRUCTURE_TYPE_COMMAND_BUFFER_ALLOCATE_INFO, nullptr, pool,
+                                      VK_COMMAND_BUFFER_LEVEL_PRIMARY, 1};
+    VkCommandBuffer cmd = VK_NULL_HANDLE;
+    ASSERT_EQ(vkAllocateCommandBuffers(context.device(), &alloc, &cmd), VK_SUCCESS);
+    VkFenceCreateInfo fence_info{VK_STRUCTURE_TYPE_FENCE_CREATE_INFO, nullptr, 0};
+    VkFence fence = VK_NULL_HANDLE;
+    ASSERT_EQ(vkCreateFence(context.device(), &fence_info, nullptr, &fence), VK_SUCCESS);
+    VkCommandBufferBeginInfo begin{VK_STRUCTURE_TYPE_COMMAND_BUFFER_BEGIN_INFO, nullptr, 0, nullptr};
+    ASSERT_EQ(vkBeginCommandBuffer(cmd, &begin), VK_SUCCESS);
+    const ImageUse after_copy{VK_IMAGE_LAYOUT_UNDEFINED, VK_PIPELINE_STAGE_TRANSFER_BIT, 0};  // the last replay's
+    for (const GpuImage& image : images) image_barrier(cmd, image.image, after_copy, kImageComputeStorageWrite);
+    Result<void> recorded = gpu->tracer->record_replayable(cmd, *binding, uploaded, options);
+    for (std::size_t k = 0; k < images.size(); ++k) {
+        image_barrier(cmd, images[k].image, kImageComputeStorageWrite, kImageTransferSrc);
+        record_image_copy(cmd, images[k], readback->buffer.buffer, k * plane);
+    }
+    buffer_barrier(cmd, readback->buffer.buffer, VK_PIPELINE_STAGE_TRANSFER_BIT, VK_ACCESS_TRANSFER_WRITE_BIT,
+                   VK_PIPELINE_STAGE_HOST_BIT, VK_ACCESS_HOST_READ_BIT);
+    ASSERT_EQ(vkEndCommandBuffer(cmd), VK_SUCCESS);
+    ASSERT_TRUE(recorded) << recorded.message();
+
+    // Each frame: write_frame, submit the same command buffer, compare with record()'s frame.
+    auto replay_matches_record = [&](const Camera& camera, const TraceOptions& frame_options) {
+        const TraceCamera trace = trace_camera(camera, kSize, kSize);
+        Result<void> written = gpu->tracer->write_frame(*binding, uploaded, trace, frame_options, instances);
+        ASSERT_TRUE(written) << written.message();
+        VkSubmitInfo submit{VK_STRUCTURE_TYPE_SUBMIT_INFO};
+        submit.commandBufferCount = 1;
+        submit.pCommandBuffers = &cmd;
+        ASSERT_EQ(vkQueueSubmit(context.queue(), 1, &submit, fence), VK_SUCCESS);
+        ASSERT_EQ(vkWaitForFences(context.device(), 1, &fence, VK_TRUE, UINT64_MAX), VK_SUCCESS);
+        ASSERT_EQ(vkResetFences(context.device(), 1, &fence), VK_SUCCESS);
+        auto expected = gpu->renderer->render(uploaded, trace, frame_options, instances);
+        ASSERT_TRUE(expected) << expected.message();
+        const auto* bytes = static_cast<const std::uint8_t*>(readback->mapped);
+        EXPECT_EQ(std::memcmp(bytes, expected->colour.data(), plane), 0) << "colour";
+        EXPECT_EQ(std::memcmp(bytes + plane, expected->depth.data(), plane), 0) << "depth";
+        EXPECT_EQ(std::memcmp(bytes + 2 * plane, expected->instance.data(), plane), 0) << "instance";
+        std::size_t hits = 0;
+        for (float d : expected->depth) hits += std::isfinite(d);
+        std::printf("replayed frame: %zu hit pixels\n", hits);
+    };
+    const Camera first{{0.0f, 8.0f, 40.0f}, {0.0f, 3.0f, 0.0f}, {0.0f, 1.0f, 0.0f}, 40.0f};
+    replay_matches_record(first, options);
+    instances[1].transform = place({7, 1, -3}, 0.5, {1, 0, 0}, 4.0);
+    instances[2].transform = place({-6, 2, 5}, 1.0, {0, 0, 1}, 1.1);
+    const Camera second{{-20.0f, 15.0f, 30.0f}, {0.0f, 2.0f, 0.0f}, {0.0f, 1.0f, 0.0f}, 45.0f};
+    replay_matches_record(second, options);
+    TraceOptions unculled = options;
+    unculled.cull_tiles = false;
+    replay_matches_record(second, unculled);
+    const Camera away{{0.0f, 8.0f, 40.0f}, {0.0f, 8.0f, 80.0f}, {0.0f, 1.0f, 0.0f}, 40.0f};  // nothing in view
+    replay_matches_record(away, options);
+
+    // What cannot be replayed is refused before anything runs.
+    TraceOptions with_effects = options;
+    with_effects.soft_shadows = true;
+    EXPECT_FALSE(
+        gpu->tracer->write_frame(*binding, uploaded, trace_camera(first, kSize, kSize), with_effects, instances))
+        << "recorded without effects";
+    EXPECT_FALSE(gpu->tracer->record(cmd, *binding, uploaded, trace_camera(first, kSize, kSize), options, instances))
+        << "a replayable binding is not for record()";
+
+    vkDestroyFence(context.device(), fence, nullptr);
+    vkDestroyCommandPool(context.device(), pool, nullptr);
+    gpu->tracer->unbind(*binding);
+    destroy_host_buffer(context, *readback);
+    for (GpuImage& image : images) destroy_image(context, image);
+    test::expect_validation_clean(context);
 }
 
 // The BVH bounds every instance in a node on the path to its leaf, and stays shallow.

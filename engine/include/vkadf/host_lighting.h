@@ -73,9 +73,9 @@ Result<void> validate(const HostLightingOptions& options);
 // the frame's instances into; one per frame in flight, given back with HostLighting::unbind.
 struct HostLightingBinding {
     VkDescriptorSet set = VK_NULL_HANDLE;
-    GpuBuffer instances;  // the instance records and
-    GpuBuffer bvh;        // the BVH of their bounds (shaders/layout.h, "Scenes")
-    GpuImage placeholder; // a 1x1 stand-in for the normal image when none is given
+    GpuBuffer instances;   // the instance records and
+    GpuBuffer bvh;         // the BVH of their bounds (shaders/layout.h, "Scenes")
+    GpuImage placeholder;  // a 1x1 stand-in for the normal image when none is given
     std::uint32_t width = 0, height = 0, max_instances = 1;
     bool has_normal = false;
     Mode mode = Mode::pseudo_tricubic;

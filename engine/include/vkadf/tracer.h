@@ -20,6 +20,18 @@
 //    the images next.
 // record() compiles nothing and allocates nothing on the device: the pipelines are made by
 // Tracer::create, prepare() and bind(), and the descriptor set by bind().
+//
+// Replayable frames (a binding made with Recording::replayable): record_replayable() records
+// the same two dispatches once, as vkCmdDispatchIndirect, reading the camera, the instances and
+// the tile list from the binding's host-visible buffers; write_frame() fills those from the CPU
+// before each submission of that command buffer. Its contract:
+//  - before: as record()'s; and the previous submission that read the binding has completed
+//    (the host's fence) before write_frame() rewrites it: one binding per frame in flight.
+//  - during: no buffer update; the dispatches read the frame buffer (uniform), the tile list,
+//    instance and BVH texel buffers (host writes are made visible by vkQueueSubmit itself) and
+//    the indirect commands (DRAW_INDIRECT / INDIRECT_COMMAND_READ), with the same barriers
+//    between the dispatches as record().
+//  - after: as record()'s.
 #pragma once
 
 #include <cstdint>
@@ -142,25 +154,33 @@ Result<TraceCamera> trace_camera(const glm::mat4& view, const glm::mat4& project
 
 // What a set of pipelines is compiled for: the ADF's reconstruction and gradient format, the
 // colour target's format, and whether soft shadows and ambient occlusion are compiled in.
+// replayable: the variant of record_replayable(), which reads its frame from buffers.
 struct TraceKind {
     Mode mode = Mode::pseudo_tricubic;
     Gradients gradients = Gradients::oct16;
     VkFormat colour_format = VK_FORMAT_R8G8B8A8_UNORM;
     bool effects = false;
+    bool replayable = false;
     bool operator==(const TraceKind&) const = default;
 };
-TraceKind trace_kind(const GpuAdf& adf, VkFormat colour_format = VK_FORMAT_R8G8B8A8_UNORM, bool effects = false);
+TraceKind trace_kind(const GpuAdf& adf, VkFormat colour_format = VK_FORMAT_R8G8B8A8_UNORM, bool effects = false,
+                     bool replayable = false);
 // Whether a frame with these options needs the kind with effects (shadows, occlusion, or their views).
 bool needs_effects(const TraceOptions& options);
 
 // A descriptor set tying one GpuAdf to one set of targets, and the small buffers record() writes
 // the frame's tile list and instances to; make one per swapchain image (or frame in flight) and ADF, and give
 // it back with Tracer::unbind (the Tracer frees any left when it goes).
+// Recording::replayable makes the binding's frame data host-visible, for record_replayable().
+enum class Recording : std::uint32_t { every_frame = 0, replayable = 1 };
 struct TraceBinding {
     VkDescriptorSet set = VK_NULL_HANDLE;
-    GpuBuffer tiles;                     // one uint per 8x8 tile of the targets, written by record()
-    GpuBuffer instances;                 // the instance records and
-    GpuBuffer bvh;                       // the BVH of their bounds (shaders/layout.h, "Scenes"), written by record()
+    GpuBuffer tiles;      // one uint per 8x8 tile of the targets, written by record()
+    GpuBuffer instances;  // the instance records and
+    GpuBuffer bvh;        // the BVH of their bounds (shaders/layout.h, "Scenes"), written by record()
+    GpuBuffer frame;      // replayable: the frame's parameters (layout.h, TraceFrame)
+    GpuBuffer indirect;   // replayable: the two dispatches' VkDispatchIndirectCommand
+    Recording recording = Recording::every_frame;
     std::vector<GpuImage> placeholders;  // 1x1 stand-ins for the targets not given
     std::uint32_t max_instances = 1;
     TraceKind kind;  // of the ADF and the colour target (effects: false)
@@ -212,8 +232,11 @@ public:
     std::size_t pipeline_count() const;  // pipelines made so far
 
     // Checks the targets' formats and prepares the binding's kind (effects off) if needed.
-    // max_instances: the most instances record() may be given with this binding.
-    Result<TraceBinding> bind(const GpuAdf& adf, const TraceTargets& targets, std::uint32_t max_instances = 1);
+    // max_instances: the most instances record() may be given with this binding. A replayable
+    // binding is for record_replayable() and write_frame() only; its targets' tile count must fit
+    // one dispatch (maxComputeWorkGroupCount[0]).
+    Result<TraceBinding> bind(const GpuAdf& adf, const TraceTargets& targets, std::uint32_t max_instances = 1,
+                              Recording recording = Recording::every_frame);
     void unbind(TraceBinding& binding);
     std::uint32_t live_bindings() const;
 
@@ -228,6 +251,18 @@ public:
                         const TraceOptions& options, const glm::mat4& model = glm::mat4(1.0f)) const;
     Result<void> record(VkCommandBuffer cmd, const TraceBinding& binding, const GpuAdf& adf, const Camera& camera,
                         const TraceOptions& options) const;
+
+    // A frame recorded once and replayed (see the contract above): record_replayable() records
+    // the dispatches of a replayable binding for frames with these options (its pipelines:
+    // prepare(trace_kind(adf, format, needs_effects(options), true)), the binding's kind with
+    // effects off); write_frame() then sets each frame's camera and instances before its
+    // submission, with options that need the same pipelines (culling, views, outputs may change).
+    // The image is the one record() gives for the same camera, options and instances, bit for
+    // bit. The tile list is still made on the CPU, by write_frame(), with the same culling.
+    Result<void> record_replayable(VkCommandBuffer cmd, const TraceBinding& binding, const GpuAdf& adf,
+                                   const TraceOptions& options) const;
+    Result<void> write_frame(const TraceBinding& binding, const GpuAdf& adf, const TraceCamera& camera,
+                             const TraceOptions& options, std::span<const TraceInstance> instances) const;
 
     struct Impl;
 

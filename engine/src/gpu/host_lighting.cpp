@@ -24,9 +24,8 @@ namespace {
 constexpr VkDescriptorType kTexel = VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER,
                            kSampled = VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER,
                            kStorage = VK_DESCRIPTOR_TYPE_STORAGE_IMAGE;
-constexpr VkDescriptorType kBindings[] = {kTexel,         kTexel,         kTexel,         kSampled,
-                                          kSampled,       kStorage,       kUnusedBinding, kUnusedBinding,
-                                          kUnusedBinding, kTexel,         kTexel};
+constexpr VkDescriptorType kBindings[] = {kTexel,         kTexel,         kTexel,         kSampled, kSampled, kStorage,
+                                          kUnusedBinding, kUnusedBinding, kUnusedBinding, kTexel,   kTexel};
 static_assert(kSoftShadowSharpness == L::SOFT_SHADOW_SHARPNESS);
 static_assert(L::BINDING_HOST_DEPTH == 3 && L::BINDING_HOST_NORMAL == 4 && L::BINDING_HOST_LIGHT == 5 &&
               L::BINDING_INSTANCES == 9 && L::BINDING_BVH == 10);
@@ -45,8 +44,7 @@ Result<void> validate(const HostLightingOptions& o) {
     if (!std::isfinite(o.shadow_sharpness) || !(o.shadow_sharpness >= 1.0f) || o.shadow_sharpness > 1e6f)
         return Error{"the shadow sharpness must be in 1..1e6 (the tracer's is 16)", ErrorKind::invalid_argument};
     if (!std::isfinite(o.occlusion_radius) || o.occlusion_radius < 0.0f)
-        return Error{"the occlusion radius must be 0 (automatic) or a positive distance",
-                     ErrorKind::invalid_argument};
+        return Error{"the occlusion radius must be 0 (automatic) or a positive distance", ErrorKind::invalid_argument};
     if (!std::isfinite(o.shadow_offset) || o.shadow_offset < 0.0f)
         return Error{"the shadow offset must be 0 (automatic) or a positive distance", ErrorKind::invalid_argument};
     return success();
@@ -85,10 +83,9 @@ Result<std::unique_ptr<HostLighting>> HostLighting::create(Context& context, std
     auto impl = std::make_unique<Impl>();
     impl->context = &context;
     impl->max_bindings = max_bindings;
-    auto pipeline =
-        create_compute_pipeline(context, {{host_light_comp_spirv, sizeof(host_light_comp_spirv)}},
-                                std::vector<VkDescriptorType>(std::begin(kBindings), std::end(kBindings)),
-                                sizeof(L::HostLightParams));
+    auto pipeline = create_compute_pipeline(context, {{host_light_comp_spirv, sizeof(host_light_comp_spirv)}},
+                                            std::vector<VkDescriptorType>(std::begin(kBindings), std::end(kBindings)),
+                                            sizeof(L::HostLightParams));
     if (!pipeline) return Error{"cannot create the host-lighting pass: " + pipeline.message(), pipeline.error().kind};
     impl->pipeline = *pipeline;
     // Every mode and gradient format, so that record() never compiles.
@@ -179,7 +176,8 @@ Result<HostLightingBinding> HostLighting::bind(const GpuAdf& adf, const HostLigh
         if (!image) return fail(image.error());
         b.placeholder = *image;
         if (Result<void> s = submit_and_wait(
-                context, [&](VkCommandBuffer cmd) { image_barrier(cmd, image->image, kImageUndefined, kImageComputeSampled); });
+                context,
+                [&](VkCommandBuffer cmd) { image_barrier(cmd, image->image, kImageUndefined, kImageComputeSampled); });
             !s)
             return fail(s.error());
         normal = b.placeholder.view;
@@ -199,8 +197,7 @@ Result<HostLightingBinding> HostLighting::bind(const GpuAdf& adf, const HostLigh
     const VkDescriptorImageInfo images[3] = {{impl_->sampler, targets.depth, targets.depth_layout},
                                              {impl_->sampler, normal, normal_layout},
                                              {VK_NULL_HANDLE, targets.output.view, VK_IMAGE_LAYOUT_GENERAL}};
-    const VkBufferView buffers[5] = {adf.nodes.view, adf.buckets.view, adf.corners.view, b.instances.view,
-                                     b.bvh.view};
+    const VkBufferView buffers[5] = {adf.nodes.view, adf.buckets.view, adf.corners.view, b.instances.view, b.bvh.view};
     const std::uint32_t buffer_bindings[5] = {L::BINDING_NODES, L::BINDING_BUCKETS, L::BINDING_CORNERS,
                                               L::BINDING_INSTANCES, L::BINDING_BVH};
     std::vector<VkWriteDescriptorSet> writes;

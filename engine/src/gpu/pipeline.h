@@ -1,6 +1,6 @@
 // Compute pipelines from the SPIR-V compiled at build time, specialised by reconstruction mode
 // gradient format and tracer pass (layout.h: SPEC_MODE, SPEC_GRADIENTS, SPEC_EFFECTS,
-// SPEC_MISSES_ONLY).
+// SPEC_MISSES_ONLY, SPEC_FRAME_FROM_BUFFER).
 #pragma once
 
 #include <cstddef>
@@ -34,10 +34,13 @@ struct ComputePipeline {
 };
 
 // The pipeline an uploaded ADF is traced or probed with; effects: shadows or occlusion on;
-// misses_only: the tracer's variant that writes misses without tracing (layout.h).
-inline std::uint32_t pipeline_variant(const GpuAdf& adf, bool effects = false, bool misses_only = false) {
-    return std::uint32_t(adf.mode) + layout::MODE_COUNT * (std::uint32_t(adf.gradients) + 2u * (effects ? 1u : 0u) +
-                                                           4u * (misses_only ? 1u : 0u));
+// misses_only: the tracer's variant that writes misses without tracing; frame_from_buffer: the
+// tracer of replayable frames (layout.h).
+inline std::uint32_t pipeline_variant(const GpuAdf& adf, bool effects = false, bool misses_only = false,
+                                      bool frame_from_buffer = false) {
+    return std::uint32_t(adf.mode) +
+           layout::MODE_COUNT * (std::uint32_t(adf.gradients) + 2u * (effects ? 1u : 0u) +
+                                 4u * (misses_only ? 1u : 0u) + 8u * (frame_from_buffer ? 1u : 0u));
 }
 
 // The layouts and shader modules of one shader; its pipelines are made by ensure_variant, for

@@ -36,8 +36,13 @@ struct Tracer::Impl {
     // outlives the tracer), so a binding a host forgets leaks nothing.
     struct Live {
         VkDescriptorSet set;
-        GpuBuffer tiles, instances, bvh;
+        GpuBuffer tiles, instances, bvh, frame, indirect;
         std::vector<GpuImage> placeholders;
+        // Replayable bindings: where write_frame() writes, and whether the recorded
+        // dispatches have effects compiled in (-1: not recorded yet).
+        void *tiles_data = nullptr, *instances_data = nullptr, *bvh_data = nullptr, *frame_data = nullptr,
+             *indirect_data = nullptr;
+        int recorded_effects = -1;
     };
     std::vector<Live> live;
     ~Impl() {
@@ -45,7 +50,8 @@ struct Tracer::Impl {
         VkDevice device = context->device();
         for (Live& binding : live) {
             if (!owns_pool) vkFreeDescriptorSets(device, pool, 1, &binding.set);
-            for (GpuBuffer* buffer : {&binding.tiles, &binding.instances, &binding.bvh})
+            for (GpuBuffer* buffer :
+                 {&binding.tiles, &binding.instances, &binding.bvh, &binding.frame, &binding.indirect})
                 destroy_buffer(*context, *buffer);
             for (GpuImage& image : binding.placeholders) destroy_image(*context, image);
         }
@@ -55,6 +61,8 @@ struct Tracer::Impl {
 };
 
 constexpr std::uint32_t kMaxBindingsLimit = 65536;
+// VkDispatchIndirectCommand of the traced tiles at 0, of the misses at this offset.
+constexpr VkDeviceSize kIndirectStride = 16;
 
 Result<void> validate(const TraceOptions& options) {
     if (options.max_steps < 1 || options.max_steps > kMaxTraceSteps)
@@ -142,22 +150,25 @@ bool needs_effects(const TraceOptions& options) {
            options.view == View::shadow;
 }
 
-TraceKind trace_kind(const GpuAdf& adf, VkFormat colour_format, bool effects) {
-    return TraceKind{adf.mode, adf.gradients, colour_format, effects};
+TraceKind trace_kind(const GpuAdf& adf, VkFormat colour_format, bool effects, bool replayable) {
+    return TraceKind{adf.mode, adf.gradients, colour_format, effects, replayable};
 }
 
 namespace {
 
 // The descriptor set of a trace binding, by binding number (shaders/layout.h).
-constexpr VkDescriptorType kTexel = VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, kImage = VK_DESCRIPTOR_TYPE_STORAGE_IMAGE;
-constexpr VkDescriptorType kTraceBindings[] = {kTexel, kTexel, kTexel, kImage, kImage, kImage,
-                                               kImage, kImage, kTexel, kTexel, kTexel, kImage};
-constexpr std::uint32_t kTraceImages = 6, kTraceTexelBuffers = 6;
+constexpr VkDescriptorType kTexel = VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, kImage = VK_DESCRIPTOR_TYPE_STORAGE_IMAGE,
+                           kUniform = VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER;
+constexpr VkDescriptorType kTraceBindings[] = {kTexel, kTexel, kTexel, kImage, kImage, kImage,  kImage,
+                                               kImage, kTexel, kTexel, kTexel, kImage, kUniform};
+constexpr std::uint32_t kTraceImages = 6, kTraceTexelBuffers = 6, kTraceUniformBuffers = 1;
 
 }  // namespace
 
 std::vector<VkDescriptorPoolSize> trace_descriptor_pool_sizes(std::uint32_t bindings) {
-    return {{kTexel, kTraceTexelBuffers * bindings}, {kImage, kTraceImages * bindings}};
+    return {{kTexel, kTraceTexelBuffers * bindings},
+            {kImage, kTraceImages * bindings},
+            {kUniform, kTraceUniformBuffers * bindings}};
 }
 
 Tracer::Tracer(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
@@ -223,7 +234,7 @@ std::uint32_t kind_variant(const TraceKind& kind, bool misses_only) {
     GpuAdf adf;
     adf.mode = kind.mode;
     adf.gradients = kind.gradients;
-    return pipeline_variant(adf, kind.effects && !misses_only, misses_only);
+    return pipeline_variant(adf, kind.effects && !misses_only, misses_only, kind.replayable);
 }
 
 }  // namespace
@@ -251,7 +262,8 @@ std::size_t Tracer::pipeline_count() const { return impl_->pipeline.made(); }
 
 std::uint32_t Tracer::live_bindings() const { return std::uint32_t(impl_->live.size()); }
 
-Result<TraceBinding> Tracer::bind(const GpuAdf& adf, const TraceTargets& targets, std::uint32_t max_instances) {
+Result<TraceBinding> Tracer::bind(const GpuAdf& adf, const TraceTargets& targets, std::uint32_t max_instances,
+                                  Recording recording) {
     Context& context = *impl_->context;
     if (!adf.nodes.view || !adf.buckets.view || !adf.corners.view || adf.adfs.empty())
         return Error{"cannot bind an ADF that is not uploaded", ErrorKind::invalid_argument};
@@ -279,7 +291,10 @@ Result<TraceBinding> Tracer::bind(const GpuAdf& adf, const TraceTargets& targets
         return Error{"a trace binding holds 1.." + std::to_string(most_instances) + " instances on this device, not " +
                          std::to_string(max_instances),
                      ErrorKind::limit};
-    const TraceKind kind = trace_kind(adf, targets.colour.format);
+    if (std::uint32_t(recording) > std::uint32_t(Recording::replayable))
+        return Error{"unknown Recording", ErrorKind::invalid_argument};
+    const bool replayable = recording == Recording::replayable;
+    const TraceKind kind = trace_kind(adf, targets.colour.format, false, replayable);
     if (Result<void> s = prepare(kind); !s) return s.error();
     // The tile list's buffer (layout.h, "The tile list"): one uint per tile.
     const std::uint64_t tile_count = std::uint64_t((targets.width + L::TRACE_WORKGROUP_X - 1) / L::TRACE_WORKGROUP_X) *
@@ -290,6 +305,13 @@ Result<TraceBinding> Tracer::bind(const GpuAdf& adf, const TraceTargets& targets
                          " tiles, more than this device's texel buffers hold (" + std::to_string(max_texels) +
                          "); use smaller targets",
                      ErrorKind::limit};
+    if (replayable && tile_count > context.properties().limits.maxComputeWorkGroupCount[0])
+        return Error{"replayable trace targets of " + std::to_string(targets.width) + "x" +
+                         std::to_string(targets.height) + " pixels need " + std::to_string(tile_count) +
+                         " workgroups in one indirect dispatch, more than this device allows (" +
+                         std::to_string(context.properties().limits.maxComputeWorkGroupCount[0]) +
+                         "); use smaller targets or Tracer::record",
+                     ErrorKind::limit};
     if (impl_->live.size() >= impl_->max_bindings)
         return Error{"all " + std::to_string(impl_->max_bindings) +
                          " trace bindings of this tracer are in use: unbind the ones no longer needed, or create the "
@@ -298,8 +320,11 @@ Result<TraceBinding> Tracer::bind(const GpuAdf& adf, const TraceTargets& targets
                      ErrorKind::limit};
     TraceBinding binding;
     binding.max_instances = max_instances;
+    binding.recording = recording;
+    Impl::Live live{};
     auto free_buffers = [&] {
-        for (GpuBuffer* buffer : {&binding.tiles, &binding.instances, &binding.bvh}) destroy_buffer(context, *buffer);
+        for (GpuBuffer* buffer : {&binding.tiles, &binding.instances, &binding.bvh, &binding.frame, &binding.indirect})
+            destroy_buffer(context, *buffer);
         for (GpuImage& image : binding.placeholders) destroy_image(context, image);
     };
     // 1x1 stand-ins for the optional targets the host does not provide, in GENERAL layout. Each
@@ -338,30 +363,52 @@ Result<TraceBinding> Tracer::bind(const GpuAdf& adf, const TraceTargets& targets
             free_buffers();
             return s.error();
         }
+    // The frame's data: written by record() through the command buffer (device-local), or,
+    // replayable, by write_frame() from the CPU (host-visible, mapped for the binding's life).
     struct Written {
         GpuBuffer* buffer;
+        void** mapped;
         VkDeviceSize bytes;
-        VkFormat format;
+        VkFormat format;  // UNDEFINED: no texel view
+        VkBufferUsageFlags usage;
         const char* what;
     };
+    const VkBufferUsageFlags texel = VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT;
     for (const Written& w :
-         {Written{&binding.tiles, tile_count * sizeof(std::uint32_t), VK_FORMAT_R32_UINT, "tile list buffer"},
-          Written{&binding.instances, VkDeviceSize(max_instances) * L::INSTANCE_TEXELS * 16,
-                  VK_FORMAT_R32G32B32A32_UINT, "instance buffer"},
-          Written{&binding.bvh, VkDeviceSize(2 * max_instances - 1) * L::BVH_NODE_TEXELS * 16,
-                  VK_FORMAT_R32G32B32A32_UINT, "instance BVH buffer"}}) {
-        auto buffer =
-            create_buffer(context, w.bytes, VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT,
-                          VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT, w.what);
+         {Written{&binding.tiles, &live.tiles_data, tile_count * sizeof(std::uint32_t), VK_FORMAT_R32_UINT, texel,
+                  "tile list buffer"},
+          Written{&binding.instances, &live.instances_data, VkDeviceSize(max_instances) * L::INSTANCE_TEXELS * 16,
+                  VK_FORMAT_R32G32B32A32_UINT, texel, "instance buffer"},
+          Written{&binding.bvh, &live.bvh_data, VkDeviceSize(2 * max_instances - 1) * L::BVH_NODE_TEXELS * 16,
+                  VK_FORMAT_R32G32B32A32_UINT, texel, "instance BVH buffer"},
+          Written{&binding.frame, &live.frame_data, sizeof(L::TraceFrame), VK_FORMAT_UNDEFINED,
+                  VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT, "trace frame buffer"},
+          Written{&binding.indirect, &live.indirect_data, 2 * kIndirectStride, VK_FORMAT_UNDEFINED,
+                  VK_BUFFER_USAGE_INDIRECT_BUFFER_BIT, "trace indirect buffer"}}) {
+        if (w.buffer == &binding.indirect && !replayable) continue;  // ordinary frames dispatch directly
+        Result<GpuBuffer> buffer = GpuBuffer{};
+        if (replayable) {
+            auto host = create_host_buffer(context, w.bytes, w.usage, w.what);
+            if (host) *w.mapped = host->mapped;
+            buffer = host ? Result<GpuBuffer>(host->buffer) : Result<GpuBuffer>(host.error());
+        } else {
+            buffer = create_buffer(context, w.bytes, w.usage | VK_BUFFER_USAGE_TRANSFER_DST_BIT,
+                                   VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT, w.what);
+        }
         if (!buffer) {
             free_buffers();
             return buffer.error();
         }
         *w.buffer = *buffer;
-        if (Result<void> s = create_texel_view(context, *w.buffer, w.format, w.what); !s) {
-            free_buffers();
-            return s.error();
-        }
+        if (w.format != VK_FORMAT_UNDEFINED)
+            if (Result<void> s = create_texel_view(context, *w.buffer, w.format, w.what); !s) {
+                free_buffers();
+                return s.error();
+            }
+    }
+    if (replayable) {  // a frame before the first write_frame() traces nothing
+        std::memset(live.frame_data, 0, sizeof(L::TraceFrame));
+        std::memset(live.indirect_data, 0, 2 * kIndirectStride);
     }
     VkDevice device = context.device();
     VkDescriptorSetAllocateInfo alloc{};
@@ -392,7 +439,8 @@ Result<TraceBinding> Tracer::bind(const GpuAdf& adf, const TraceTargets& targets
         {L::BINDING_INSTANCES, binding.instances.view},
         {L::BINDING_BVH, binding.bvh.view}};
     VkDescriptorImageInfo image_infos[kTraceImages];
-    VkWriteDescriptorSet writes[kTraceImages + kTraceTexelBuffers] = {};
+    const VkDescriptorBufferInfo frame_info{binding.frame.buffer, 0, VK_WHOLE_SIZE};
+    VkWriteDescriptorSet writes[kTraceImages + kTraceTexelBuffers + kTraceUniformBuffers] = {};
     std::uint32_t n = 0;
     for (std::uint32_t i = 0; i < kTraceImages; ++i, ++n) {
         image_infos[i] = {VK_NULL_HANDLE, images[i].second, VK_IMAGE_LAYOUT_GENERAL};
@@ -405,6 +453,9 @@ Result<TraceBinding> Tracer::bind(const GpuAdf& adf, const TraceTargets& targets
         writes[n].dstBinding = buffers[i].first;
         writes[n].pTexelBufferView = &buffers[i].second;
     }
+    writes[n].descriptorType = kUniform;
+    writes[n].dstBinding = L::BINDING_FRAME;
+    writes[n++].pBufferInfo = &frame_info;
     for (VkWriteDescriptorSet& w : writes) {
         w.sType = VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET;
         w.dstSet = binding.set;
@@ -420,7 +471,14 @@ Result<TraceBinding> Tracer::bind(const GpuAdf& adf, const TraceTargets& targets
     binding.has_stats = targets.stats.view != VK_NULL_HANDLE;
     binding.has_hw_depth = targets.hw_depth.view != VK_NULL_HANDLE;
     binding.has_instance = targets.instance.view != VK_NULL_HANDLE;
-    impl_->live.push_back({binding.set, binding.tiles, binding.instances, binding.bvh, binding.placeholders});
+    live.set = binding.set;
+    live.tiles = binding.tiles;
+    live.instances = binding.instances;
+    live.bvh = binding.bvh;
+    live.frame = binding.frame;
+    live.indirect = binding.indirect;
+    live.placeholders = binding.placeholders;
+    impl_->live.push_back(live);
     return binding;
 }
 
@@ -429,12 +487,13 @@ void Tracer::unbind(TraceBinding& binding) {
     const auto it = std::find_if(live.begin(), live.end(), [&](const Impl::Live& b) { return b.set == binding.set; });
     if (binding.set && it != live.end()) {
         vkFreeDescriptorSets(impl_->context->device(), impl_->pool, 1, &binding.set);
-        for (GpuBuffer* buffer : {&it->tiles, &it->instances, &it->bvh}) destroy_buffer(*impl_->context, *buffer);
+        for (GpuBuffer* buffer : {&it->tiles, &it->instances, &it->bvh, &it->frame, &it->indirect})
+            destroy_buffer(*impl_->context, *buffer);
         for (GpuImage& image : it->placeholders) destroy_image(*impl_->context, image);
         live.erase(it);
     }
     binding.set = VK_NULL_HANDLE;
-    binding.tiles = binding.instances = binding.bvh = GpuBuffer{};
+    binding.tiles = binding.instances = binding.bvh = binding.frame = binding.indirect = GpuBuffer{};
     binding.placeholders.clear();
 }
 
@@ -492,14 +551,23 @@ Result<void> Tracer::record(VkCommandBuffer cmd, const TraceBinding& binding, co
     return record(cmd, binding, adf, camera, options, std::span<const TraceInstance>(&instance, 1));
 }
 
-Result<void> Tracer::record(VkCommandBuffer cmd, const TraceBinding& binding, const GpuAdf& adf,
-                            const TraceCamera& camera, const TraceOptions& options,
-                            std::span<const TraceInstance> instances) const {
+namespace {
+
+// What one frame needs, worked out on the CPU: its push constants (or frame buffer), instance
+// records, BVH and tile list. Checks everything first.
+struct PlannedFrame {
+    L::TraceParams params{};
+    FrameInstances instances;
+    TileList tiles;
+};
+
+Result<PlannedFrame> plan_frame(const TraceBinding& binding, const GpuAdf& adf, const TraceCamera& camera,
+                                const TraceOptions& options, std::span<const TraceInstance> instances) {
     if (!binding.set) return Error{"the trace binding is empty", ErrorKind::invalid_argument};
     if (binding.kind.mode != adf.mode || binding.upload_id != adf.upload_id)
         return Error{"the trace binding was made for another ADF (bind again after every upload)",
                      ErrorKind::invalid_argument};
-    if (Result<void> s = validate(options); !s) return s;
+    if (Result<void> s = validate(options); !s) return s.error();
     if ((options.depth && !binding.has_depth) || (options.normal && !binding.has_normal) ||
         (options.stats && !binding.has_stats) || (options.hw_depth && !binding.has_hw_depth) ||
         (options.instance && !binding.has_instance))
@@ -515,7 +583,8 @@ Result<void> Tracer::record(VkCommandBuffer cmd, const TraceBinding& binding, co
     auto frame = plan_instances(adf, camera, instances);
     if (!frame) return frame.error();
 
-    L::TraceParams params{};
+    PlannedFrame planned;
+    L::TraceParams& params = planned.params;
     const std::uint32_t traced_instances = std::uint32_t(frame->bvh.size() / L::BVH_NODE_TEXELS + 1) / 2;
     float count_bits;
     std::memcpy(&count_bits, &traced_instances, sizeof count_bits);
@@ -537,20 +606,45 @@ Result<void> Tracer::record(VkCommandBuffer cmd, const TraceBinding& binding, co
     // Which tiles are traced: with culling, those whose rays can reach a part of an instance that
     // can hold the surface; the others get misses from the variant without the tracer's code
     // (see layout.h on why a tile of misses costs the whole tracer otherwise).
-    const TileList tiles =
-        plan_tiles(binding.width, binding.height, camera, adf, instances, *frame, options.cull_tiles);
+    planned.tiles = plan_tiles(binding.width, binding.height, camera, adf, instances, *frame, options.cull_tiles);
+    planned.instances = std::move(*frame);
+    return planned;
+}
 
-    // Compiled by create(), prepare() or bind(), never here: a kind that is not ready is an error.
+// The traced tiles' and the missed tiles' pipelines of a binding's kind for these options.
+// Compiled by create(), prepare() or bind(), never here: a kind that is not ready is an error.
+Result<std::pair<VkPipeline, VkPipeline>> frame_pipelines(const Tracer::Impl& impl, const TraceBinding& binding,
+                                                          const TraceOptions& options) {
     TraceKind kind = binding.kind;
     kind.effects = needs_effects(options);
-    auto module = colour_module(*impl_->context, kind.colour_format);
-    const VkPipeline traced = module ? impl_->pipeline.pipeline(*module, kind_variant(kind, false)) : VK_NULL_HANDLE;
-    const VkPipeline misses = module ? impl_->pipeline.pipeline(*module, kind_variant(kind, true)) : VK_NULL_HANDLE;
+    auto module = colour_module(*impl.context, kind.colour_format);
+    const VkPipeline traced = module ? impl.pipeline.pipeline(*module, kind_variant(kind, false)) : VK_NULL_HANDLE;
+    const VkPipeline misses = module ? impl.pipeline.pipeline(*module, kind_variant(kind, true)) : VK_NULL_HANDLE;
     if (!traced || !misses)
-        return Error{kind.effects ? "soft shadows and ambient occlusion need their pipelines: call "
-                                    "Tracer::prepare(trace_kind(adf, colour_format, true)) first"
+        return Error{kind.effects ? std::string("soft shadows and ambient occlusion need their pipelines: call "
+                                                "Tracer::prepare(trace_kind(adf, colour_format, true") +
+                                        (kind.replayable ? ", true" : "") + ")) first"
                                   : "the trace binding was made by another tracer (bind the ADF with this one)",
                      ErrorKind::invalid_argument};
+    return std::pair{traced, misses};
+}
+
+}  // namespace
+
+Result<void> Tracer::record(VkCommandBuffer cmd, const TraceBinding& binding, const GpuAdf& adf,
+                            const TraceCamera& camera, const TraceOptions& options,
+                            std::span<const TraceInstance> instances) const {
+    if (binding.recording == Recording::replayable)
+        return Error{"a replayable trace binding is recorded with record_replayable() and fed by write_frame()",
+                     ErrorKind::invalid_argument};
+    auto planned = plan_frame(binding, adf, camera, options, instances);
+    if (!planned) return planned.error();
+    L::TraceParams params = planned->params;
+    const TileList& tiles = planned->tiles;
+    const FrameInstances* frame = &planned->instances;
+    auto pipelines = frame_pipelines(*impl_, binding, options);
+    if (!pipelines) return pipelines.error();
+    const auto [traced, misses] = *pipelines;
 
     auto stamp = [&](std::uint32_t i) {
         if (options.timestamp_pool)
@@ -602,6 +696,84 @@ Result<void> Tracer::record(VkCommandBuffer cmd, const TraceBinding& binding, co
         }
         stamp(part++);
     }
+    return success();
+}
+
+Result<void> Tracer::record_replayable(VkCommandBuffer cmd, const TraceBinding& binding, const GpuAdf& adf,
+                                       const TraceOptions& options) const {
+    if (binding.recording != Recording::replayable)
+        return Error{"record_replayable() needs a binding made with Recording::replayable",
+                     ErrorKind::invalid_argument};
+    if (binding.kind.mode != adf.mode || binding.upload_id != adf.upload_id)
+        return Error{"the trace binding was made for another ADF (bind again after every upload)",
+                     ErrorKind::invalid_argument};
+    if (Result<void> s = validate(options); !s) return s;
+    auto live =
+        std::find_if(impl_->live.begin(), impl_->live.end(), [&](const Impl::Live& b) { return b.set == binding.set; });
+    if (live == impl_->live.end())
+        return Error{"the trace binding was made by another tracer (bind the ADF with this one)",
+                     ErrorKind::invalid_argument};
+    auto pipelines = frame_pipelines(*impl_, binding, options);
+    if (!pipelines) return pipelines.error();
+    live->recorded_effects = needs_effects(options) ? 1 : 0;
+
+    auto stamp = [&](std::uint32_t i) {
+        if (options.timestamp_pool)
+            vkCmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_BOTTOM_OF_PIPE_BIT, options.timestamp_pool,
+                                options.first_timestamp + i);
+    };
+    stamp(0);
+    stamp(1);  // no buffer update: write_frame() wrote the frame's data
+    vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, impl_->pipeline.layout, 0, 1, &binding.set, 0,
+                            nullptr);
+    // The shader reads its parameters from the frame buffer; the push constants it also
+    // declares are set once, so that every value it can read is defined.
+    const L::TraceParams unused{};
+    vkCmdPushConstants(cmd, impl_->pipeline.layout, VK_SHADER_STAGE_COMPUTE_BIT, 0, sizeof(unused), &unused);
+    vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, pipelines->first);
+    vkCmdDispatchIndirect(cmd, binding.indirect.buffer, 0);
+    stamp(2);
+    // The dispatches write disjoint pixels of the same images (as in record()).
+    VkMemoryBarrier barrier{VK_STRUCTURE_TYPE_MEMORY_BARRIER, nullptr, VK_ACCESS_SHADER_WRITE_BIT,
+                            VK_ACCESS_SHADER_WRITE_BIT};
+    vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, 0, 1,
+                         &barrier, 0, nullptr, 0, nullptr);
+    vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, pipelines->second);
+    vkCmdDispatchIndirect(cmd, binding.indirect.buffer, kIndirectStride);
+    stamp(3);
+    return success();
+}
+
+Result<void> Tracer::write_frame(const TraceBinding& binding, const GpuAdf& adf, const TraceCamera& camera,
+                                 const TraceOptions& options, std::span<const TraceInstance> instances) const {
+    if (binding.recording != Recording::replayable)
+        return Error{"write_frame() needs a binding made with Recording::replayable", ErrorKind::invalid_argument};
+    auto live =
+        std::find_if(impl_->live.begin(), impl_->live.end(), [&](const Impl::Live& b) { return b.set == binding.set; });
+    if (live == impl_->live.end())
+        return Error{"the trace binding was made by another tracer (bind the ADF with this one)",
+                     ErrorKind::invalid_argument};
+    if (live->recorded_effects >= 0 && (live->recorded_effects == 1) != needs_effects(options))
+        return Error{std::string("the replayed command buffer was recorded ") +
+                         (live->recorded_effects ? "with" : "without") +
+                         " soft shadows and occlusion compiled in; record it again for these options",
+                     ErrorKind::invalid_argument};
+    auto planned = plan_frame(binding, adf, camera, options, instances);
+    if (!planned) return planned.error();
+    const TileList& tiles = planned->tiles;
+    const FrameInstances& frame = planned->instances;
+    std::memcpy(live->tiles_data, tiles.codes.data(), tiles.codes.size() * sizeof(std::uint32_t));
+    std::memcpy(live->instances_data, frame.records.data(), frame.records.size() * sizeof(glm::uvec4));
+    std::memcpy(live->bvh_data, frame.bvh.data(), frame.bvh.size() * sizeof(glm::uvec4));
+    L::TraceFrame parameters{};
+    parameters.params = planned->params;  // up.w 0: the traced tiles start the list
+    parameters.tiles = glm::uvec4(tiles.traced, std::uint32_t(tiles.codes.size()), 0u, 0u);
+    std::memcpy(live->frame_data, &parameters, sizeof parameters);
+    const VkDispatchIndirectCommand dispatches[2] = {{tiles.traced, 1, 1},
+                                                     {std::uint32_t(tiles.codes.size()) - tiles.traced, 1, 1}};
+    auto* indirect = static_cast<std::uint8_t*>(live->indirect_data);
+    std::memcpy(indirect, &dispatches[0], sizeof dispatches[0]);
+    std::memcpy(indirect + kIndirectStride, &dispatches[1], sizeof dispatches[1]);
     return success();
 }
 
