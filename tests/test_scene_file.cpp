@@ -383,7 +383,7 @@ TEST(SceneFile, SceneRenderMatchesExactRayCastingAsTheMergedBuildDoes) {
     EXPECT_EQ(rendered["instances"], 200);
     EXPECT_GT(double(rendered["hit_fraction"]), 0.05);
     r = run_vkadf("bench " + dir + "/scene.adf " + dir +
-                  "/merged.adf --size 48x48 --frames 2 --warmup 1 --validation "
+                  "/merged.adf --size 48x48 --frames 2 --warmup 1 --batch 2 --validation "
                   "--json " +
                   dir + "/bench.json");
     ASSERT_EQ(r.status, 0) << r.output;
@@ -394,6 +394,9 @@ TEST(SceneFile, SceneRenderMatchesExactRayCastingAsTheMergedBuildDoes) {
         EXPECT_TRUE(bench["modes"][0].contains(key)) << key;
     EXPECT_EQ(bench["modes"][0]["instances"], 200);
     EXPECT_FALSE(bench["modes"][1].contains("instances"));
+    // A scene's frames are batched like a single ADF's, under validation.
+    EXPECT_EQ(bench["modes"][0]["frames_per_submit"], 2);
+    EXPECT_EQ(bench["modes"][1]["frames_per_submit"], 2);
 }
 
 // query on a scene: the minimum over instances in world units. A cube ADF placed by a

@@ -204,15 +204,13 @@ int run_bench(const BenchOptions& o) {
                 for (std::size_t k = 0; k < inputs.size(); ++k) {
                     Run& run = runs[k];
                     FrameTiming timings[OffscreenRenderer::kMaxTimedFrames];
-                    if (!inputs[k].scene) {
+                    if (!inputs[k].scene)
                         status = run.renderer->time_frames(run.gpu, cameras[k], options[k],
                                                            std::span(timings, std::size_t(n)));
-                    } else {
-                        // time_frames takes one ADF's camera, no instances: a scene's frames are
-                        // submitted one by one (its "frames_per_submit" is 1).
-                        for (int j = 0; j < n && status; ++j)
-                            if (auto f = render(k, options[k], &timings[j], false); !f) status = f.error();
-                    }
+                    else
+                        status = run.renderer->time_frames(
+                            run.gpu, trace_camera(cameras[k], std::uint32_t(size.x), std::uint32_t(size.y)), options[k],
+                            inputs[k].instances, std::span(timings, std::size_t(n)));
                     if (!status) break;
                     for (int j = 0; j < n && timed; ++j) {
                         run.gpu_ms.push_back(timings[j].gpu_ms);
@@ -263,7 +261,7 @@ int run_bench(const BenchOptions& o) {
         j["width"] = size.x;
         j["height"] = size.y;
         j["frames"] = gpu_ms.size();
-        j["frames_per_submit"] = inputs[k].scene ? 1 : o.batch;
+        j["frames_per_submit"] = o.batch;
         j["views"] = views;
         j["median_ms"] = median;
         j["p95_ms"] = p95;

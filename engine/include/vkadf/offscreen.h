@@ -51,6 +51,9 @@ public:
     static constexpr std::uint32_t kMaxTimedFrames = 16;
     Result<void> time_frames(const GpuAdf& adf, const Camera& camera, const TraceOptions& options,
                              std::span<FrameTiming> timings);
+    // The same for instances of the GpuAdf's ADFs (a scene), seen by `camera`.
+    Result<void> time_frames(const GpuAdf& adf, const TraceCamera& camera, const TraceOptions& options,
+                             std::span<const TraceInstance> instances, std::span<FrameTiming> timings);
 
     struct Impl;
 

@@ -264,17 +264,21 @@ Result<Frame> OffscreenRenderer::render(const GpuAdf& adf, const TraceCamera& ca
 Result<void> OffscreenRenderer::time_frames(const GpuAdf& adf, const Camera& camera, const TraceOptions& options,
                                             std::span<FrameTiming> timings) {
     if (Result<void> s = validate(camera); !s) return s;
+    const TraceInstance instance{0, glm::dmat4(1.0), 0, glm::vec3(1.0f)};
+    return time_frames(adf, trace_camera(camera, impl_->width, impl_->height), options,
+                       std::span<const TraceInstance>(&instance, 1), timings);
+}
+
+Result<void> OffscreenRenderer::time_frames(const GpuAdf& adf, const TraceCamera& trace, const TraceOptions& options,
+                                            std::span<const TraceInstance> instances, std::span<FrameTiming> timings) {
     if (timings.empty() || timings.size() > kMaxTimedFrames)
         return Error{"time_frames: 1.." + std::to_string(kMaxTimedFrames) + " frames per batch, not " +
                          std::to_string(timings.size()),
                      ErrorKind::invalid_argument};
     Impl& r = *impl_;
-    const TraceInstance instance{0, glm::dmat4(1.0), 0, glm::vec3(1.0f)};
-    const std::span<const TraceInstance> instances(&instance, 1);
-    if (Result<void> s = r.bind(adf, 1); !s) return s;
-    if (options.soft_shadows || options.ambient_occlusion)
+    if (Result<void> s = r.bind(adf, instances.size()); !s) return s;
+    if (needs_effects(options))
         if (Result<void> s = r.tracer->prepare(trace_kind(adf, r.colour.format, true)); !s) return s;
-    const TraceCamera trace = trace_camera(camera, r.width, r.height);
     const std::uint32_t count = std::uint32_t(timings.size());
     Result<void> recorded = success();
     std::vector<double> record_ms(count, 0.0);
