@@ -31,6 +31,9 @@ find_package(PkgConfig REQUIRED)
 # OpenImageIO's CMake config is broken on Debian 12; pkg-config works.
 pkg_check_modules(OIIO REQUIRED IMPORTED_TARGET OpenImageIO)
 find_package(glfw3 CONFIG QUIET)
+# The viewer's Dear ImGui panel (libimgui-dev, which brings libstb-dev): optional, since the
+# viewer works without it (--no-ui behaviour) and nothing else needs it.
+pkg_check_modules(IMGUI QUIET IMPORTED_TARGET imgui)
 
 add_subdirectory(shaders)
 add_subdirectory(engine)

@@ -7,6 +7,7 @@ packages=(
   mesa-vulkan-drivers libvulkan-dev vulkan-tools vulkan-validationlayers
   glslang-tools glslang-dev spirv-tools
   libglfw3-dev libglm-dev libtinygltf-dev libopenimageio-dev libembree-dev
+  libimgui-dev libstb-dev  # the viewer's panel (pkg-config imgui requires stb)
   nlohmann-json3-dev zlib1g-dev libcli11-dev
   libmeshoptimizer-dev libdraco-dev  # compressed glTF: EXT_meshopt_compression, KHR_draco_mesh_compression
   libgtest-dev xvfb xauth jq

@@ -4,7 +4,9 @@
 // the images the tracer writes; each frame it records Tracer::record into its own command
 // buffer, then blits the colour image into the acquired swapchain image and presents it.
 // With --frames N it renders N frames and exits (with --screenshot it first reads back what it
-// presented last): that is how the tests drive it under Xvfb.
+// presented last): that is how the tests drive it under Xvfb. Built with Dear ImGui, a panel
+// (panel.h) is drawn over the traced frame by a render pass after the copy (overlay.h), unless
+// --no-ui.
 #include <algorithm>
 #include <array>
 #include <cctype>
@@ -24,6 +26,7 @@
 
 #include "common/options.h"
 #include "gpu/resources.h"
+#include "shaders/layout.h"
 #include "swapchain.h"
 #include "vkadf/adf.h"
 #include "vkadf/build.h"
@@ -35,12 +38,27 @@
 #include "vkadf/scene.h"
 #include "vkadf/tracer.h"
 
+#if VKADF_VIEWER_UI
+#include <imgui.h>
+
+#include "overlay.h"
+#include "panel.h"
+#endif
+
 namespace viewer {
 namespace {
 
 using namespace vkadf;
 
 constexpr int kFramesInFlight = 2;
+#if VKADF_VIEWER_UI
+constexpr bool kHasUi = true;
+#else
+constexpr bool kHasUi = false;
+#endif
+constexpr std::size_t kFrameHistory = 120;  // frame times the panel plots
+// Multiplies the picked instance's colour (TraceInstance::colour), so that it stands out.
+constexpr glm::vec3 kHighlight{1.0f, 0.45f, 0.15f};
 
 struct Options {
     std::string input;
@@ -51,11 +69,13 @@ struct Options {
     int frames = 0;  // 0: until the window closes
     std::string screenshot;
     bool validation = false;
+    bool ui = true;  // the Dear ImGui panel, where the viewer was built with it
     // --events: scripted input, so tests reach the key and resize paths without a person.
     struct Event {
         int frame = 0;
         int key = 0;  // a GLFW key, or 0 for a resize
         int width = 0, height = 0;
+        int pick_x = -1, pick_y = -1;  // a click at this pixel (picking)
     };
     std::vector<Event> events;
 };
@@ -76,10 +96,14 @@ Result<std::vector<Options::Event>> parse_events(const std::string& text) {
         if (std::sscanf(what, "%d%c%d", &w, &x, &h) == 3 && x == 'x' && w > 0 && h > 0) {
             e.width = w;
             e.height = h;
+        } else if (std::sscanf(what, "pick@%d%c%d", &w, &x, &h) == 3 && x == 'x' && w >= 0 && h >= 0) {
+            e.pick_x = w;
+            e.pick_y = h;
         } else if (std::strlen(what) == 1 && std::strchr("123NLSVFnlsvf", what[0])) {
             e.key = std::toupper(static_cast<unsigned char>(what[0]));  // GLFW keys are ASCII here
         } else {
-            return Error{"--events item '" + item + "': the event is a key (1 2 3 N L S V F) or a size WxH"};
+            return Error{"--events item '" + item +
+                         "': the event is a key (1 2 3 N L S V F), a size WxH or a click pick@XxY"};
         }
         events.push_back(e);
     }
@@ -100,7 +124,7 @@ std::optional<int> parse_options(int argc, char** argv, Options& o) {
         "keys: drag = rotate, scroll = zoom, right-drag = pan, F = frame the model,\n"
         "      1/2/3 = trilinear/pseudo-tricubic/tricubic, N/L/S/V = normals/level/steps/shaded view,\n"
         "      H/O = soft shadows/ambient occlusion on or off, P = screenshot (vkadf-screenshot-N.png),\n"
-        "      Esc = quit");
+        "      Esc = quit; with the panel, a click (no drag) picks the instance under the cursor");
     app.option_defaults()->multi_option_policy(CLI::MultiOptionPolicy::TakeLast);
     app.add_option("input", o.input, "a .glb/.gltf mesh, an .adf file or a scene file (vkadf build --scene)")
         ->required();
@@ -109,15 +133,27 @@ std::optional<int> parse_options(int argc, char** argv, Options& o) {
     options::add_integer(app, "--frames", o.frames, 1, 1000000, "render N frames, then exit");
     app.add_option("--screenshot", o.screenshot, "with --frames: save the last presented frame")->type_name("OUT.png");
     options::add_validation_flag(app, o.validation, false);
+    app.add_flag_callback(
+        "--no-ui", [&o] { o.ui = false; },
+        kHasUi ? "no Dear ImGui panel: only the traced frame is presented, as without the panel"
+               : "(this build has no panel: Dear ImGui, libimgui-dev, was not found; the viewer always runs so)");
     options::add_parsed(app, "--events", o.events, parse_events,
-                        "for tests: at frame F press key E (1, 2, 3, N, L, S, V, F)\n"
-                        "or resize the window (E = WxH)")
+                        "for tests: at frame F press key E (1, 2, 3, N, L, S, V, F),\n"
+                        "resize the window (E = WxH) or click pixel X, Y to pick (E = pick@XxY)")
         ->type_name("F:E,...");
     options::add_build_options(app, o.build, "Build options, when IN is a mesh (an .adf shows its own mode)");
     if (std::optional<int> status = options::parse(app, argc, argv, "vkadf-viewer", 1)) return status;
     if (app.count("--mode")) o.mode = o.build.params.mode;
     if (!o.screenshot.empty() && o.frames == 0) return fail("--screenshot needs --frames N (interactively, press P)");
     return std::nullopt;
+}
+
+// One ADF's build, for the panel's picked instance.
+std::string adf_line(std::size_t index, const Adf& adf) {
+    char line[160];
+    std::snprintf(line, sizeof(line), "ADF %zu: %s, level %u, max error %.3g, %zu leaves", index, to_string(adf.mode),
+                  adf.max_level, adf.max_error, adf.leaf_count());
+    return line;
 }
 
 bool is_mesh_path(const std::string& path) {
@@ -134,6 +170,10 @@ struct FrameSlot {
     VkQueryPool queries = VK_NULL_HANDLE;
     bool timed = false;  // queries hold this slot's last frame
     GpuImage colour, depth, normal, stats;
+    GpuImage instance;  // with the panel: the hit instance's id per pixel (picking)
+    HostBuffer pick;    // one texel of `instance`, copied when a click asked for it
+    bool pick_pending = false;
+    glm::ivec2 pick_pixel{0};
     TraceBinding binding;
 };
 
@@ -154,7 +194,14 @@ private:
     Camera camera() const;
     void handle_input();
     void update_title(double frame_ms);
+    void read_pick(FrameSlot& slot);
+    std::vector<TraceInstance> traced_instances() const;  // instances_, the picked one tinted
     void shutdown();
+#if VKADF_VIEWER_UI
+    void draw_ui();
+    Overlay overlay_;
+    PanelState panel_;
+#endif
 
     static void on_key(GLFWwindow* window, int key, int scancode, int action, int mods);
     static void on_scroll(GLFWwindow* window, double dx, double dy);
@@ -178,6 +225,9 @@ private:
     std::map<Mode, GpuAdf> adfs_;
     // A scene file's instances of its ADFs (all in the one GpuAdf of its mode); empty for one ADF.
     std::vector<TraceInstance> instances_;
+    // What the panel tells about a picked instance: its name, and its ADF's build.
+    std::vector<std::string> instance_names_;
+    std::map<Mode, std::vector<std::string>> adf_lines_;  // one per ADF of that mode's upload
     Mode mode_ = Mode::pseudo_tricubic;
     glm::vec3 bbox_min_{0.0f}, bbox_max_{0.0f};
 
@@ -189,6 +239,14 @@ private:
     std::optional<Mode> wanted_mode_;
     bool want_screenshot_ = false;
     int screenshots_ = 0;
+    bool ui_ = false;  // the panel is drawn (built with Dear ImGui, and no --no-ui)
+    bool overlay_recorded_ = false;
+    std::optional<glm::ivec2> pick_request_;  // a click's pixel, to copy in the next frame
+    std::optional<std::uint32_t> picked_;     // the id found there (INSTANCE_MISS: none)
+    glm::ivec2 pick_pixel_{0};
+    bool left_was_down_ = false;
+    glm::dvec2 press_at_{0.0}, dragged_{0.0};  // where the left button went down, how far it moved
+    std::vector<float> frame_ms_;              // recent frame times, oldest first
     double title_ms_sum_ = 0.0;
     int title_frames_ = 0;
     std::chrono::steady_clock::time_point title_time_ = std::chrono::steady_clock::now();
@@ -268,7 +326,11 @@ Result<void> Viewer::load_input() {
         if (!gpu) return gpu.error();
         mode_ = scene->adfs[0].mode;
         adfs_[mode_] = gpu.value();
-        for (const SceneInstance& i : scene->instances) instances_.push_back({i.adf, i.transform, i.id, i.colour});
+        for (const SceneInstance& i : scene->instances) {
+            instances_.push_back({i.adf, i.transform, i.id, i.colour});
+            instance_names_.push_back(i.name);
+        }
+        for (std::size_t a = 0; a < scene->adfs.size(); ++a) adf_lines_[mode_].push_back(adf_line(a, scene->adfs[a]));
         if (Result<void> s = tracer_->prepare(trace_kind(adfs_[mode_], VK_FORMAT_R8G8B8A8_UNORM, true)); !s) return s;
         bbox_min_ = scene->bbox_min;
         bbox_max_ = scene->bbox_max;
@@ -283,6 +345,7 @@ Result<void> Viewer::load_input() {
     if (!gpu) return gpu.error();
     mode_ = adf->mode;
     adfs_[mode_] = gpu.value();
+    adf_lines_[mode_] = {adf_line(0, adf.value())};
     // H and O switch shadows and occlusion on in the frame loop, which must not compile.
     if (Result<void> s = tracer_->prepare(trace_kind(adfs_[mode_], VK_FORMAT_R8G8B8A8_UNORM, true)); !s) return s;
     bbox_min_ = adf->bbox_min;
@@ -311,6 +374,7 @@ Result<Mode> Viewer::ensure_mode(Mode mode) {
     auto gpu = upload_adf(*context_, adf.value());
     if (!gpu) return gpu.error();
     adfs_[mode] = gpu.value();
+    adf_lines_[mode] = {adf_line(0, adf.value())};
     if (Result<void> s = tracer_->prepare(trace_kind(adfs_[mode], VK_FORMAT_R8G8B8A8_UNORM, true)); !s)
         return s.error();
     return mode;
@@ -376,7 +440,10 @@ Result<void> Viewer::create_targets() {
                      VK_IMAGE_USAGE_STORAGE_BIT | VK_IMAGE_USAGE_TRANSFER_SRC_BIT, "colour image"},
               Target{&slot.depth, VK_FORMAT_R32_SFLOAT, VK_IMAGE_USAGE_STORAGE_BIT, "depth image"},
               Target{&slot.normal, VK_FORMAT_R32G32B32A32_SFLOAT, VK_IMAGE_USAGE_STORAGE_BIT, "normal image"},
-              Target{&slot.stats, VK_FORMAT_R32_UINT, VK_IMAGE_USAGE_STORAGE_BIT, "statistics image"}}) {
+              Target{&slot.stats, VK_FORMAT_R32_UINT, VK_IMAGE_USAGE_STORAGE_BIT, "statistics image"},
+              Target{&slot.instance, VK_FORMAT_R32_UINT, VK_IMAGE_USAGE_STORAGE_BIT | VK_IMAGE_USAGE_TRANSFER_SRC_BIT,
+                     "instance image"}}) {
+            if (t.image == &slot.instance && !ui_) continue;  // only the panel picks
             auto image = create_image(*context_, VK_IMAGE_TYPE_2D, t.format, extent, t.usage, t.what);
             if (!image) return image.error();
             *t.image = image.value();
@@ -388,6 +455,13 @@ Result<void> Viewer::create_targets() {
         targets.depth = {slot.depth.view, slot.depth.format};
         targets.normal = {slot.normal.view, slot.normal.format};
         targets.stats = {slot.stats.view, slot.stats.format};
+        if (ui_) {
+            targets.instance = {slot.instance.view, slot.instance.format};
+            auto pick = create_host_buffer(*context_, sizeof(std::uint32_t), VK_BUFFER_USAGE_TRANSFER_DST_BIT,
+                                           "picking buffer");
+            if (!pick) return pick.error();
+            slot.pick = pick.value();
+        }
         auto binding = tracer_->bind(adf, targets, std::uint32_t(std::max<std::size_t>(instances_.size(), 1)));
         if (!binding) return binding.error();
         slot.binding = binding.value();
@@ -405,7 +479,10 @@ void Viewer::destroy_targets() {
     for (FrameSlot& slot : slots_) {
         if (slot.binding.set) tracer_->unbind(slot.binding);
         slot.binding = TraceBinding{};
-        for (GpuImage* image : {&slot.colour, &slot.depth, &slot.normal, &slot.stats}) destroy_image(*context_, *image);
+        for (GpuImage* image : {&slot.colour, &slot.depth, &slot.normal, &slot.stats, &slot.instance})
+            if (image->image) destroy_image(*context_, *image);
+        destroy_host_buffer(*context_, slot.pick);
+        slot.pick_pending = false;
     }
 }
 
@@ -420,13 +497,24 @@ Result<void> Viewer::recreate_swapchain() {
     if (width == 0 || height == 0) return success();  // closing
     vkDeviceWaitIdle(context_->device());
     destroy_targets();
+#if VKADF_VIEWER_UI
+    detach_overlay(*context_, overlay_);
+#endif
     Swapchain fresh;
-    Result<void> s =
-        create_swapchain(*context_, surface_, {std::uint32_t(width), std::uint32_t(height)}, swapchain_.handle, fresh);
+    Result<void> s = create_swapchain(*context_, surface_, {std::uint32_t(width), std::uint32_t(height)},
+                                      swapchain_.handle, ui_, fresh);
     destroy_swapchain(*context_, swapchain_);
     if (!s) return s;
     swapchain_ = std::move(fresh);
     swapchain_dirty_ = false;
+    if (ui_ && !swapchain_.attachable)
+        return Error{
+            "the window surface does not allow colour-attachment images, which the panel draws into: "
+            "run with --no-ui"};
+#if VKADF_VIEWER_UI
+    if (ui_ && overlay_.render_pass)
+        if (Result<void> a = attach_overlay(*context_, swapchain_, overlay_); !a) return a;
+#endif
     if (swapchain_.format != VK_FORMAT_R8G8B8A8_UNORM) {
         // Different channel order: a blit converts, if the device can blit these formats.
         VkFormatProperties src{}, dst{};
@@ -447,9 +535,27 @@ Camera Viewer::camera() const {
     return c;
 }
 
+// Whether the panel takes the mouse or the keyboard (the cursor is over it, a widget is active):
+// then the model does not turn, zoom or pick.
+bool ui_wants_mouse(bool ui) {
+#if VKADF_VIEWER_UI
+    return ui && ImGui::GetIO().WantCaptureMouse;
+#else
+    return ui && false;
+#endif
+}
+bool ui_wants_keyboard(bool ui) {
+#if VKADF_VIEWER_UI
+    return ui && ImGui::GetIO().WantCaptureKeyboard;
+#else
+    return ui && false;
+#endif
+}
+
 void Viewer::on_key(GLFWwindow* window, int key, int, int action, int) {
     if (action != GLFW_PRESS) return;
     auto* v = static_cast<Viewer*>(glfwGetWindowUserPointer(window));
+    if (ui_wants_keyboard(v->ui_)) return;
     switch (key) {
         case GLFW_KEY_1: v->wanted_mode_ = Mode::trilinear; break;
         case GLFW_KEY_2: v->wanted_mode_ = Mode::pseudo_tricubic; break;
@@ -474,6 +580,7 @@ void Viewer::on_key(GLFWwindow* window, int key, int, int action, int) {
 
 void Viewer::on_scroll(GLFWwindow* window, double, double dy) {
     auto* v = static_cast<Viewer*>(glfwGetWindowUserPointer(window));
+    if (ui_wants_mouse(v->ui_)) return;
     v->orbit_.distance = std::clamp(v->orbit_.distance * float(std::pow(0.9, dy)), 0.05f, 50.0f);
 }
 
@@ -483,7 +590,24 @@ void Viewer::handle_input() {
     const double dx = x - last_x_, dy = y - last_y_;
     last_x_ = x;
     last_y_ = y;
-    if (glfwGetMouseButton(window_, GLFW_MOUSE_BUTTON_LEFT) == GLFW_PRESS) {
+    const bool left_down = glfwGetMouseButton(window_, GLFW_MOUSE_BUTTON_LEFT) == GLFW_PRESS;
+    const bool over_panel = ui_wants_mouse(ui_);
+    // A click that did not drag picks (with the panel): the pixel under the cursor, in
+    // framebuffer pixels (which differ from window coordinates on scaled displays).
+    if (ui_ && left_down && !left_was_down_) {
+        press_at_ = {x, y};
+        dragged_ = {0.0, 0.0};
+    }
+    if (left_down) dragged_ += glm::dvec2(std::abs(dx), std::abs(dy));
+    if (ui_ && !left_down && left_was_down_ && !over_panel && dragged_.x + dragged_.y < 3.0) {
+        int ww = 1, wh = 1, fw = 1, fh = 1;
+        glfwGetWindowSize(window_, &ww, &wh);
+        glfwGetFramebufferSize(window_, &fw, &fh);
+        pick_request_ = glm::ivec2(int(press_at_.x * fw / std::max(ww, 1)), int(press_at_.y * fh / std::max(wh, 1)));
+    }
+    left_was_down_ = left_down;
+    if (over_panel) return;
+    if (left_down) {
         orbit_.azimuth_degrees -= float(dx) * 0.4f;
         orbit_.elevation_degrees = std::clamp(orbit_.elevation_degrees + float(dy) * 0.4f, -89.0f, 89.0f);
     }
@@ -515,6 +639,83 @@ void Viewer::update_title(double frame_ms) {
     title_time_ = now;
 }
 
+// A click's texel, copied by the slot's last frame (whose fence was just waited for).
+void Viewer::read_pick(FrameSlot& slot) {
+    if (!slot.pick_pending) return;
+    slot.pick_pending = false;
+    const std::uint32_t word = *static_cast<const std::uint32_t*>(slot.pick.mapped);
+    const std::uint32_t id = layout::instance_target_id(word);
+    picked_ = id;
+    pick_pixel_ = slot.pick_pixel;
+    if (id == layout::INSTANCE_MISS)
+        std::printf("picked nothing at (%d, %d)\n", pick_pixel_.x, pick_pixel_.y);
+    else
+        std::printf("picked instance %u at (%d, %d), %u instances entered\n", id, pick_pixel_.x, pick_pixel_.y,
+                    layout::instance_target_visits(word));
+    std::fflush(stdout);
+}
+
+std::vector<TraceInstance> Viewer::traced_instances() const {
+    bool tint = false;
+#if VKADF_VIEWER_UI
+    tint = ui_ && panel_.highlight && picked_ && *picked_ != layout::INSTANCE_MISS;
+#endif
+    if (!tint) return instances_;
+    // One ADF: the one instance record() would make of it (the same image, bit for bit), tinted.
+    if (instances_.empty()) return {TraceInstance{0, glm::dmat4(1.0), 0, kHighlight}};
+    std::vector<TraceInstance> out = instances_;
+    for (TraceInstance& i : out)
+        if (i.id == *picked_) i.colour *= kHighlight;
+    return out;
+}
+
+#if VKADF_VIEWER_UI
+void Viewer::draw_ui() {
+    begin_overlay_frame();
+    panel_.mode = mode_;
+    panel_.can_build_modes = oracle_ != nullptr;
+    panel_.wanted_mode.reset();
+    panel_.trace = &trace_;
+    panel_.picking = slots_[0].instance.image != VK_NULL_HANDLE;
+    panel_.picked.clear();
+    if (!picked_) {
+        panel_.picked.push_back("nothing picked yet");
+    } else if (*picked_ == layout::INSTANCE_MISS) {
+        panel_.picked.push_back("pixel (" + std::to_string(pick_pixel_.x) + ", " + std::to_string(pick_pixel_.y) +
+                                "): no instance");
+    } else {
+        const std::uint32_t id = *picked_;
+        panel_.picked.push_back("pixel (" + std::to_string(pick_pixel_.x) + ", " + std::to_string(pick_pixel_.y) +
+                                "): instance " + std::to_string(id));
+        const std::vector<std::string>& adfs = adf_lines_[mode_];
+        if (instances_.empty()) {
+            if (!adfs.empty()) panel_.picked.push_back(adfs[0]);
+            panel_.picked.push_back("transform: identity (one ADF)");
+        } else {
+            for (std::size_t k = 0; k < instances_.size(); ++k) {
+                const TraceInstance& i = instances_[k];
+                if (i.id != id) continue;
+                if (!instance_names_[k].empty()) panel_.picked.push_back("node '" + instance_names_[k] + "'");
+                if (i.adf < adfs.size()) panel_.picked.push_back(adfs[i.adf]);
+                panel_.picked.push_back("transform (rows):");
+                for (int r = 0; r < 3; ++r) {
+                    char row[128];
+                    std::snprintf(row, sizeof(row), "  %8.4g %8.4g %8.4g %8.4g", i.transform[0][r], i.transform[1][r],
+                                  i.transform[2][r], i.transform[3][r]);
+                    panel_.picked.push_back(row);
+                }
+                break;
+            }
+        }
+    }
+    panel_.frame_ms = frame_ms_;
+    panel_.clock = slots_[0].queries ? "GPU timestamps around the trace" : "CPU wall time per frame";
+    draw_panel(panel_, float(swapchain_.extent.height));
+    // Applied before the next frame, as the keys 1, 2 and 3 are.
+    if (panel_.wanted_mode) wanted_mode_ = panel_.wanted_mode;
+}
+#endif
+
 // One frame: trace into this slot's images, blit into the acquired swapchain image, present.
 // read_back copies the swapchain image (what is presented) into `pixels` as RGBA8.
 Result<void> Viewer::draw_frame(bool read_back, std::vector<std::uint8_t>* pixels) {
@@ -523,6 +724,7 @@ Result<void> Viewer::draw_frame(bool read_back, std::vector<std::uint8_t>* pixel
     const auto start = std::chrono::steady_clock::now();
     if (Result<void> s = vk_check(vkWaitForFences(device, 1, &slot.done, VK_TRUE, UINT64_MAX), "vkWaitForFences"); !s)
         return s;
+    read_pick(slot);
     double frame_ms = -1.0;
     if (slot.timed) {
         std::uint64_t stamps[2] = {};
@@ -557,18 +759,36 @@ Result<void> Viewer::draw_frame(bool read_back, std::vector<std::uint8_t>* pixel
     // this frame after the slot's previous dispatch and blit.
     const ImageUse before{VK_IMAGE_LAYOUT_UNDEFINED,
                           VK_PIPELINE_STAGE_TRANSFER_BIT | VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, 0};
-    for (GpuImage* image : {&slot.colour, &slot.depth, &slot.normal, &slot.stats})
-        image_barrier(cmd, image->image, before, kImageComputeStorageWrite);
+    for (GpuImage* image : {&slot.colour, &slot.depth, &slot.normal, &slot.stats, &slot.instance})
+        if (image->image) image_barrier(cmd, image->image, before, kImageComputeStorageWrite);
     if (slot.queries) {
         vkCmdResetQueryPool(cmd, slot.queries, 0, 2);
         vkCmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, slot.queries, 0);
     }
+    const std::vector<TraceInstance> traced = traced_instances();
     Result<void> recorded =
-        instances_.empty() ? tracer_->record(cmd, slot.binding, adfs_.at(mode_), camera(), trace_)
-                           : tracer_->record(cmd, slot.binding, adfs_.at(mode_),
-                                             trace_camera(camera(), swapchain_.extent.width, swapchain_.extent.height),
-                                             trace_, instances_);
+        traced.empty() ? tracer_->record(cmd, slot.binding, adfs_.at(mode_), camera(), trace_)
+                       : tracer_->record(cmd, slot.binding, adfs_.at(mode_),
+                                         trace_camera(camera(), swapchain_.extent.width, swapchain_.extent.height),
+                                         trace_, traced);
     if (slot.queries) vkCmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_BOTTOM_OF_PIPE_BIT, slot.queries, 1);
+    if (pick_request_ && slot.instance.image) {
+        // The clicked texel of the instance target, read when this slot's fence is next waited for.
+        const glm::ivec2 p = glm::clamp(*pick_request_, glm::ivec2(0),
+                                        glm::ivec2(swapchain_.extent.width - 1, swapchain_.extent.height - 1));
+        image_barrier(cmd, slot.instance.image, kImageComputeStorageWrite, kImageTransferSrc);
+        VkBufferImageCopy copy{};
+        copy.imageSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 0, 1};
+        copy.imageOffset = {p.x, p.y, 0};
+        copy.imageExtent = {1, 1, 1};
+        vkCmdCopyImageToBuffer(cmd, slot.instance.image, VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, slot.pick.buffer.buffer,
+                               1, &copy);
+        buffer_barrier(cmd, slot.pick.buffer.buffer, VK_PIPELINE_STAGE_TRANSFER_BIT, VK_ACCESS_TRANSFER_WRITE_BIT,
+                       VK_PIPELINE_STAGE_HOST_BIT, VK_ACCESS_HOST_READ_BIT);
+        slot.pick_pending = true;
+        slot.pick_pixel = p;
+        pick_request_.reset();
+    }
 
     // Colour: compute write -> transfer read. Swapchain image: (acquire, waited for at the
     // transfer stage by the submit) -> transfer write; its old contents are not needed.
@@ -593,9 +813,23 @@ Result<void> Viewer::draw_frame(bool read_back, std::vector<std::uint8_t>* pixel
         vkCmdBlitImage(cmd, slot.colour.image, VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, target,
                        VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, 1, &region, VK_FILTER_NEAREST);
     }
+    ImageUse written = kImageTransferDst;
+#if VKADF_VIEWER_UI
+    if (ui_) {
+        // The panel over the copied frame: transfer write -> colour-attachment read and write
+        // (LOAD reads what the copy wrote), then the render pass, which leaves the layout as is.
+        const ImageUse attachment{VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL,
+                                  VK_PIPELINE_STAGE_COLOR_ATTACHMENT_OUTPUT_BIT,
+                                  VK_ACCESS_COLOR_ATTACHMENT_READ_BIT | VK_ACCESS_COLOR_ATTACHMENT_WRITE_BIT};
+        image_barrier(cmd, target, kImageTransferDst, attachment);
+        record_overlay(cmd, overlay_, image_index, e);
+        overlay_recorded_ = true;
+        written = attachment;
+    }
+#endif
     const ImageUse present{VK_IMAGE_LAYOUT_PRESENT_SRC_KHR, VK_PIPELINE_STAGE_BOTTOM_OF_PIPE_BIT, 0};
     if (read_back) {
-        image_barrier(cmd, target, kImageTransferDst, kImageTransferSrc);
+        image_barrier(cmd, target, written, kImageTransferSrc);
         VkBufferImageCopy copy{};
         copy.imageSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 0, 1};
         copy.imageExtent = {e.width, e.height, 1};
@@ -604,7 +838,7 @@ Result<void> Viewer::draw_frame(bool read_back, std::vector<std::uint8_t>* pixel
                        VK_PIPELINE_STAGE_HOST_BIT, VK_ACCESS_HOST_READ_BIT);
         image_barrier(cmd, target, kImageTransferSrc, present);
     } else {
-        image_barrier(cmd, target, kImageTransferDst, present);
+        image_barrier(cmd, target, written, present);
     }
     if (Result<void> s = vk_check(vkEndCommandBuffer(cmd), "vkEndCommandBuffer"); !s) return s;
     if (!recorded) return recorded;  // after End, so the command buffer is not left recording
@@ -646,6 +880,8 @@ Result<void> Viewer::draw_frame(bool read_back, std::vector<std::uint8_t>* pixel
     if (frame_ms < 0.0)  // no timestamps (yet): the host's time for the frame
         frame_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
     update_title(frame_ms);
+    frame_ms_.push_back(float(frame_ms));
+    if (frame_ms_.size() > kFrameHistory) frame_ms_.erase(frame_ms_.begin());
 
     if (presented == VK_ERROR_OUT_OF_DATE_KHR || presented == VK_SUBOPTIMAL_KHR || swapchain_dirty_)
         return recreate_swapchain();
@@ -656,6 +892,8 @@ int Viewer::run(const Options& options) {
     options_ = options;
     orbit_ = options.camera.orbit;
     trace_.stats = true;  // the steps heat map needs it; the same options as `vkadf render`
+    ui_ = options.ui && kHasUi;
+    trace_.instance = ui_;  // picking reads the instance target
     if (Result<void> s = init_window_and_device(); !s) return fail(s.message());
     auto tracer = Tracer::create(*context_);
     if (!tracer) return fail(tracer.message());
@@ -663,6 +901,12 @@ int Viewer::run(const Options& options) {
     if (Result<void> s = load_input(); !s) return fail(s.message());
     if (Result<void> s = create_frame_resources(); !s) return fail(s.message());
     if (Result<void> s = recreate_swapchain(); !s) return fail(s.message());
+#if VKADF_VIEWER_UI
+    // After the viewer's own GLFW callbacks, which ImGui's then chain to.
+    if (ui_)
+        if (Result<void> s = create_overlay(*context_, window_, swapchain_, pool_, overlay_); !s)
+            return fail(s.message());
+#endif
     glfwGetCursorPos(window_, &last_x_, &last_y_);
 
     for (int frame = 0; !glfwWindowShouldClose(window_); ++frame) {
@@ -672,6 +916,8 @@ int Viewer::run(const Options& options) {
             if (e.frame != frame) continue;
             if (e.key)
                 on_key(window_, e.key, 0, GLFW_PRESS, 0);
+            else if (e.pick_x >= 0)
+                pick_request_ = glm::ivec2(e.pick_x, e.pick_y);
             else
                 glfwSetWindowSize(window_, e.width, e.height);
         }
@@ -700,7 +946,15 @@ int Viewer::run(const Options& options) {
         const bool last = options_.frames > 0 && frame + 1 == options_.frames;
         const bool read_back = (last && !options_.screenshot.empty()) || want_screenshot_;
         std::vector<std::uint8_t> pixels;
-        if (Result<void> s = draw_frame(read_back, &pixels); !s) return fail(s.message());
+#if VKADF_VIEWER_UI
+        if (ui_) draw_ui();
+        overlay_recorded_ = false;
+#endif
+        Result<void> drawn = draw_frame(read_back, &pixels);
+#if VKADF_VIEWER_UI
+        if (ui_ && !overlay_recorded_) ImGui::EndFrame();  // the frame was skipped: ImGui's ends unseen
+#endif
+        if (!drawn) return fail(drawn.message());
         if (last && read_back && pixels.empty()) {
             --frame;  // the swapchain was out of date and the frame skipped: draw it again
             continue;
@@ -716,6 +970,7 @@ int Viewer::run(const Options& options) {
         }
     }
     vkDeviceWaitIdle(context_->device());
+    for (FrameSlot& slot : slots_) read_pick(slot);  // a click in the last frames
     const std::size_t messages = context_->validation_message_count();
     shutdown();
     if (messages > 0) return fail(std::to_string(messages) + " Vulkan validation messages (see above)");
@@ -726,6 +981,9 @@ void Viewer::shutdown() {
     if (context_) {
         vkDeviceWaitIdle(context_->device());
         if (tracer_) destroy_targets();
+#if VKADF_VIEWER_UI
+        destroy_overlay(*context_, overlay_);
+#endif
         destroy_host_buffer(*context_, readback_);
         destroy_swapchain(*context_, swapchain_);
         VkDevice device = context_->device();

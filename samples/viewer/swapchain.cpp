@@ -12,7 +12,7 @@ using vkadf::Result;
 using vkadf::vk_check;
 
 Result<void> create_swapchain(vkadf::Context& context, VkSurfaceKHR surface, VkExtent2D wanted, VkSwapchainKHR old,
-                              Swapchain& out) {
+                              bool attachment, Swapchain& out) {
     VkPhysicalDevice gpu = context.physical_device();
     VkSurfaceCapabilitiesKHR caps{};
     if (Result<void> s = vk_check(vkGetPhysicalDeviceSurfaceCapabilitiesKHR(gpu, surface, &caps),
@@ -50,8 +50,10 @@ Result<void> create_swapchain(vkadf::Context& context, VkSurfaceKHR surface, VkE
     if (!(caps.supportedUsageFlags & VK_IMAGE_USAGE_TRANSFER_DST_BIT))
         return Error{"the window surface does not allow TRANSFER_DST images; the viewer blits into them"};
     out.readable = (caps.supportedUsageFlags & VK_IMAGE_USAGE_TRANSFER_SRC_BIT) != 0;
+    out.attachable = attachment && (caps.supportedUsageFlags & VK_IMAGE_USAGE_COLOR_ATTACHMENT_BIT) != 0;
     VkImageUsageFlags usage = VK_IMAGE_USAGE_TRANSFER_DST_BIT;
     if (out.readable) usage |= VK_IMAGE_USAGE_TRANSFER_SRC_BIT;
+    if (out.attachable) usage |= VK_IMAGE_USAGE_COLOR_ATTACHMENT_BIT;
 
     VkSwapchainCreateInfoKHR info{};
     info.sType = VK_STRUCTURE_TYPE_SWAPCHAIN_CREATE_INFO_KHR;

@@ -20,14 +20,16 @@ struct Swapchain {
     // One per swapchain image, not per frame in flight: a semaphore handed to vkQueuePresentKHR
     // may be reused only once that image is acquired again.
     std::vector<VkSemaphore> render_finished;
-    bool readable = false;  // TRANSFER_SRC usage: screenshots read what was presented
+    bool readable = false;    // TRANSFER_SRC usage: screenshots read what was presented
+    bool attachable = false;  // COLOR_ATTACHMENT usage (asked for): the panel's render pass draws into it
 };
 
 // Creates `out` for `surface` at `wanted` (used when the surface leaves the size to us),
-// replacing `old` (which the caller destroys afterwards). The format is an 8-bit UNORM one:
+// replacing `old` (which the caller destroys afterwards); `attachment`: with colour-attachment
+// usage too, where the surface allows it (Swapchain::attachable says). The format is an 8-bit UNORM one:
 // the tracer writes sRGB-encoded values already, so an _SRGB swapchain would encode twice.
 vkadf::Result<void> create_swapchain(vkadf::Context& context, VkSurfaceKHR surface, VkExtent2D wanted,
-                                     VkSwapchainKHR old, Swapchain& out);
+                                     VkSwapchainKHR old, bool attachment, Swapchain& out);
 void destroy_swapchain(vkadf::Context& context, Swapchain& swapchain);
 
 }  // namespace viewer
