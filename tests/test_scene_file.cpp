@@ -315,6 +315,67 @@ TEST(SceneFile, MeshPartsBuiltInParallelAssembleToTheSameFileAsScene) {
     EXPECT_FALSE(fs::exists(dir + "/wrong.adf"));
 }
 
+// assemble reads the build parameters from the parts: parts of one build are joined (and say
+// which merged --max-level and world error bound they came from); a part of another mode or
+// gradient format is refused always, one of another --max-level or --max-error unless
+// --allow-mixed (then with a warning). A refusal writes nothing.
+TEST(SceneFile, AssembleRefusesPartsBuiltWithDifferentParameters) {
+    const std::string dir = test::temp_dir();
+    // Level 6: field200's small meshes get levels 2 to 3, none clamped to 1 (which would hide
+    // the merged level: at --max-level 4 every part is built at level 1).
+    const std::string scene = gltf("field200.glb"), options = " --max-level 6 --max-error 2e-3 --quiet";
+    for (int m = 0; m < 5; ++m) {
+        CliRun r = run_vkadf("build " + scene + " --mesh " + std::to_string(m) + " -o " + dir + "/part" +
+                             std::to_string(m) + ".adf" + options);
+        ASSERT_EQ(r.status, 0) << r.output;
+    }
+    struct Variant {
+        std::string name, options;
+    };
+    for (const Variant& v : {Variant{"trilinear", " --mode trilinear"}, Variant{"fp16", " --gradients fp16"},
+                             Variant{"level7", " --max-level 7"}, Variant{"error4", " --max-error 4e-3"}}) {
+        CliRun r =
+            run_vkadf("build " + scene + " --mesh 2 -o " + dir + "/part2-" + v.name + ".adf" + options + v.options);
+        ASSERT_EQ(r.status, 0) << r.output;
+    }
+    const auto parts = [&](const std::string& second) {
+        std::string list;
+        for (int m = 0; m < 5; ++m) list += " " + dir + "/part" + std::to_string(m) + (m == 2 ? second : "") + ".adf";
+        return list;
+    };
+
+    CliRun r = run_vkadf("assemble " + scene + parts("") + " -o " + dir + "/alike.adf --json", "2>/dev/null");
+    ASSERT_EQ(r.status, 0) << r.output;
+    const auto alike = nlohmann::json::parse(r.output);
+    EXPECT_EQ(alike["max_level"], nlohmann::json::array({6, 6}));
+    EXPECT_TRUE(alike["parameter_warnings"].empty());
+    auto planned = load_scene(dir + "/alike.adf");
+    ASSERT_TRUE(planned) << planned.message();
+
+    struct Refusal {
+        std::string part, message;
+    };
+    for (const Refusal& c :
+         {Refusal{"-trilinear", "a scene holds one kind of ADF"}, Refusal{"-fp16", "a scene holds one kind of ADF"},
+          Refusal{"-level7", "build every part with the same --max-level"},
+          Refusal{"-error4", "build every part with the same --max-error"}}) {
+        const std::string out = dir + "/mixed" + c.part + ".adf";
+        r = run_vkadf("assemble " + scene + parts(c.part) + " -o " + out);
+        EXPECT_NE(r.status, 0) << c.part << ": " << r.output;
+        EXPECT_NE(r.output.find("part 2"), std::string::npos) << c.part << ": " << r.output;
+        EXPECT_NE(r.output.find(c.message), std::string::npos) << c.part << ": " << r.output;
+        EXPECT_FALSE(fs::exists(out)) << out;
+    }
+    // --allow-mixed: a differing level or error bound is a warning; a differing kind is not.
+    r = run_vkadf("assemble " + scene + parts("-level7") + " -o " + dir + "/mixed.adf --allow-mixed");
+    EXPECT_EQ(r.status, 0) << r.output;
+    EXPECT_NE(r.output.find("warning: part 2"), std::string::npos) << r.output;
+    EXPECT_TRUE(fs::exists(dir + "/mixed.adf"));
+    r = run_vkadf("assemble " + scene + parts("-trilinear") + " -o " + dir + "/kind.adf --allow-mixed");
+    EXPECT_NE(r.status, 0) << r.output;
+    EXPECT_FALSE(fs::exists(dir + "/kind.adf"));
+}
+
 // A scene built from field200 (five meshes, 200 instances, some mirrored, some scaled
 // non-uniformly) renders as close to exact ray casting of the merged mesh as the merged build
 // does, at the same finest world cell, through the CLI's scene render too.

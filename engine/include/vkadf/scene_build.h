@@ -24,6 +24,7 @@ struct SceneMeshPlan {
     int gltf_mesh = -1;         // the glTF file's mesh index
     std::string name;           // the glTF mesh's name, may be empty
     BuildParams params;         // the merged build's, with max_level and max_error for this mesh
+    int level_offset = 0;       // params.max_level minus the merged build's, before clamping
     double world_scale = 1.0;   // the largest stretch of its instances (world units per mesh unit)
     std::size_t instances = 0;  // how many instances place it
     std::size_t triangles = 0;
@@ -54,5 +55,20 @@ Result<Mesh> scene_mesh(const MeshScene& scene, const SceneMeshPlan& entry);
 // one its plan entry describes (the same root cube: the same mesh), so that parts built apart
 // (`vkadf build --mesh N`) cannot be joined in the wrong order or from another file.
 Result<AdfScene> assemble_scene(const SceneBuildPlan& plan, std::vector<Adf> adfs);
+
+// What parts built apart (`vkadf build --mesh N`, one per plan mesh, in order) say about the
+// build that made them. Parts of one build share mode and gradients, imply one merged
+// --max-level (each part's level is the merged one plus its plan entry's level_offset, or
+// clamped) and one world error bound (max_error x world_scale x root_size, or clamped at 0.5).
+struct ScenePartsCheck {
+    std::vector<std::string> kind_problems;       // mode or gradients differ: no scene can hold them
+    std::vector<std::string> parameter_problems;  // level or error bound differ from part 0's build
+    // The merged --max-level most parts imply: one level, or a range where every such part's
+    // level is clamped (to 1 or 12) and so does not tell.
+    int merged_level_min = 0, merged_level_max = 0;
+    double world_error = 0.0;  // the world error bound most parts share
+};
+// `adfs` must be one per plan mesh (assemble_scene() checks that and their root cubes).
+ScenePartsCheck check_scene_parts(const SceneBuildPlan& plan, const std::vector<Adf>& adfs);
 
 }  // namespace vkadf

@@ -9,6 +9,7 @@
 // clamped to the builder's ranges. One mesh placed by the identity gets L and e exactly.
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 
 #include "vkadf/scene_build.h"
@@ -39,6 +40,12 @@ double largest_stretch(const glm::dmat4& transform) {
     // Power iteration approaches from below; the column lengths bound it from below too.
     const double columns = std::max({glm::length(m[0]), glm::length(m[1]), glm::length(m[2])});
     return std::max(std::sqrt(sigma2), columns);
+}
+
+std::string short_number(double x) {
+    char text[32];
+    std::snprintf(text, sizeof(text), "%.4g", x);
+    return text;
 }
 
 }  // namespace
@@ -115,6 +122,7 @@ Result<SceneBuildPlan> plan_scene_build(const MeshScene& scene, const BuildParam
         const double ratio = plan.merged_root_size / (entry.world_scale * entry.root_size);  // R / (s r)
         // The tolerance keeps a ratio of exactly 1 (one mesh, the identity) from rounding up a level.
         const int extra = int(std::ceil(-std::log2(ratio) - 1e-9));
+        entry.level_offset = extra;
         const int level = merged.max_level + extra;
         entry.params.max_level = std::clamp(level, kMinLevel, kMaxLevel);
         if (level > kMaxLevel)
@@ -144,6 +152,83 @@ Result<SceneBuildPlan> plan_scene_build(const MeshScene& scene, const BuildParam
                          std::to_string(kMaxSceneInstancesInFile) + " a scene file holds",
                      ErrorKind::limit};
     return plan;
+}
+
+ScenePartsCheck check_scene_parts(const SceneBuildPlan& plan, const std::vector<Adf>& adfs) {
+    ScenePartsCheck check;
+    if (adfs.empty() || adfs.size() != plan.meshes.size()) return check;
+    const auto part = [&](std::size_t a) {
+        const SceneMeshPlan& entry = plan.meshes[a];
+        return "part " + std::to_string(a) + " (glTF mesh " + std::to_string(entry.gltf_mesh) +
+               (entry.name.empty() ? "" : " '" + entry.name + "'") + ")";
+    };
+    for (std::size_t a = 1; a < adfs.size(); ++a)
+        if (adfs[a].mode != adfs[0].mode || adfs[a].gradients != adfs[0].gradients)
+            check.kind_problems.push_back(part(a) + " is " + to_string(adfs[a].mode) + "/" +
+                                          to_string(adfs[a].gradients) + " but part 0 is " + to_string(adfs[0].mode) +
+                                          "/" + to_string(adfs[0].gradients) +
+                                          ": a scene holds one kind of ADF; build every part with the same --mode "
+                                          "and --gradients");
+
+    // Each part's level admits a range of merged levels: one, or all beyond a clamp. The level
+    // most parts admit is the build's; the parts that do not admit it are named.
+    std::vector<std::pair<int, int>> implied(adfs.size());
+    for (std::size_t a = 0; a < adfs.size(); ++a) {
+        const int level = int(adfs[a].max_level), merged = level - plan.meshes[a].level_offset;
+        implied[a] = {level <= kMinLevel ? kMinLevel : merged, level >= kMaxLevel ? kMaxLevel : merged};
+    }
+    const auto admits = [&](std::size_t a, int level) {
+        return implied[a].first <= level && level <= implied[a].second;
+    };
+    std::size_t most = 0;
+    for (int level = kMinLevel; level <= kMaxLevel; ++level) {
+        std::size_t n = 0;
+        for (std::size_t a = 0; a < adfs.size(); ++a) n += admits(a, level);
+        if (n > most) {
+            most = n;
+            check.merged_level_min = check.merged_level_max = level;
+        } else if (n == most && level == check.merged_level_max + 1) {
+            check.merged_level_max = level;  // clamped parts: the levels they all admit
+        }
+    }
+    const auto levels = [](int first, int last) {
+        return std::to_string(first) + (first == last ? "" : ".." + std::to_string(last));
+    };
+    for (std::size_t a = 0; a < adfs.size(); ++a)
+        if (!admits(a, check.merged_level_min))
+            check.parameter_problems.push_back(part(a) + " was built at level " + std::to_string(adfs[a].max_level) +
+                                               ", from --max-level " + levels(implied[a].first, implied[a].second) +
+                                               " for the scene; the other parts from --max-level " +
+                                               levels(check.merged_level_min, check.merged_level_max) +
+                                               ": build every part with the same --max-level");
+
+    // The same world error bound, up to rounding; a part at the builder's cap of 0.5 may have
+    // less. The bound most uncapped parts share is the build's.
+    const auto world_error = [&](std::size_t a) {
+        return adfs[a].max_error * plan.meshes[a].world_scale * plan.meshes[a].root_size;
+    };
+    const auto same = [](double a, double b) { return std::abs(a - b) <= 1e-9 * std::max(a, b); };
+    double reference = 0.0;
+    most = 0;
+    for (std::size_t a = 0; a < adfs.size(); ++a) {
+        std::size_t n = 0;
+        for (std::size_t b = 0; b < adfs.size(); ++b) n += same(world_error(a), world_error(b));
+        if (n > most || (n == most && adfs[a].max_error < 0.5 && world_error(a) > reference)) {
+            most = n;
+            reference = world_error(a);
+        }
+    }
+    for (std::size_t a = 0; a < adfs.size(); ++a) {
+        const double w = world_error(a);
+        if (!same(w, reference) && !(adfs[a].max_error >= 0.5 && w <= reference))
+            check.parameter_problems.push_back(part(a) + " has a world error bound of " + short_number(w) +
+                                               " (--max-error " + short_number(w / plan.merged_root_size) +
+                                               " for the scene), the other parts " + short_number(reference) +
+                                               " (--max-error " + short_number(reference / plan.merged_root_size) +
+                                               "): build every part with the same --max-error");
+    }
+    check.world_error = reference;
+    return check;
 }
 
 Result<AdfScene> assemble_scene(const SceneBuildPlan& plan, std::vector<Adf> adfs) {
