@@ -108,8 +108,8 @@ Result<void> upload_fonts(vkadf::Context& context, VkCommandPool pool) {
 
 }  // namespace
 
-Result<void> create_overlay(vkadf::Context& context, GLFWwindow* window, const Swapchain& swapchain,
-                            VkCommandPool pool, Overlay& out) {
+Result<void> create_overlay(vkadf::Context& context, GLFWwindow* window, const Swapchain& swapchain, VkCommandPool pool,
+                            Overlay& out) {
     IMGUI_CHECKVERSION();
     ImGui::CreateContext();
     out.imgui = true;

@@ -26,8 +26,8 @@ void reconstruction(PanelState& s) {
 
 void view(PanelState& s) {
     if (!ImGui::CollapsingHeader("View", ImGuiTreeNodeFlags_DefaultOpen)) return;
-    static const char* kViews[] = {"shaded", "normals", "level heat map", "steps heat map", "ambient occlusion",
-                                   "shadow"};
+    static const char* kViews[] = {"shaded",         "normals",           "level heat map",
+                                   "steps heat map", "ambient occlusion", "shadow"};
     int current = int(s.trace->view);
     if (ImGui::Combo("view", &current, kViews, IM_ARRAYSIZE(kViews))) s.trace->view = View(current);
 }
