@@ -290,7 +290,10 @@ TEST(SceneFile, TwoCylinderEngineBuildsOneAdfPerMesh) {
 
 // The batch recipe of docs/scaling.md: the meshes built by several processes at once with
 // --mesh N, joined by assemble, give the file build --scene gives, byte for byte. Parts in the
-// wrong order, or too few, are refused.
+// wrong order, or too few, are refused. Each --mesh N process builds its mesh alone (the builder
+// parallel inside), while --scene builds those of field200's meshes with less than a core's
+// share of its triangles one mesh a core, at once (build_plan_meshes, tools/vkadf/scene.h, on a
+// machine of 2 or more cores): the same bytes either way.
 TEST(SceneFile, MeshPartsBuiltInParallelAssembleToTheSameFileAsScene) {
     const std::string dir = test::temp_dir();
     const std::string scene = gltf("field200.glb"), options = " --max-level 5 --max-error 2e-3 --quiet";

@@ -47,7 +47,7 @@ Json mesh_json(const SceneMeshPlan& entry, const BuiltMesh& built) {
     return j;
 }
 
-// --scene: one ADF per mesh, built one after another (each build uses every core itself), and
+// --scene: one ADF per mesh, scheduled over the cores by build_plan_meshes (scene.h), and
 // the instance table; --mesh N: the plan's mesh N alone, as a plain .adf for `vkadf assemble`.
 int run_scene_build(const BuildOptions& o) {
     if (!is_mesh_path(o.mesh)) return fail("build takes a .glb or .gltf mesh, not '" + o.mesh + "'");
@@ -85,15 +85,16 @@ int run_scene_build(const BuildOptions& o) {
         return 0;
     }
 
+    auto built = build_plan_meshes(planned.value(), o.build.sign, progress);
+    if (!built) return fail(built.message());
     std::vector<Adf> adfs;
     Json per_mesh = Json::array();
-    double build_seconds = 0.0;
+    double build_seconds = 0.0;  // summed over meshes: more than the wall time when they overlap
     for (std::size_t m = 0; m < plan.meshes.size(); ++m) {
-        auto built = build_plan_mesh(planned.value(), m, o.build.sign, progress);
-        if (!built) return fail(built.message());
-        build_seconds += built->stats.seconds + built->oracle_seconds;
-        per_mesh.push_back(mesh_json(plan.meshes[m], built.value()));
-        adfs.push_back(std::move(built->adf));
+        BuiltMesh& mesh = built.value()[m];
+        build_seconds += mesh.stats.seconds + mesh.oracle_seconds;
+        per_mesh.push_back(mesh_json(plan.meshes[m], mesh));
+        adfs.push_back(std::move(mesh.adf));
     }
     auto scene = assemble_scene(plan, std::move(adfs));
     if (!scene) return fail(scene.message());

@@ -1,7 +1,12 @@
 #include "scene.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <mutex>
+#include <numeric>
+
+#include "util/parallel.h"
 
 namespace vkadf::cli {
 
@@ -39,6 +44,69 @@ Result<BuiltMesh> build_plan_mesh(const PlannedScene& scene, std::size_t index, 
     auto adf = build_adf(*oracle.value(), params, &out.stats);
     if (!adf) return Error{"mesh " + std::to_string(index) + ": " + adf.message(), adf.error().kind};
     out.adf = std::move(adf.value());
+    return out;
+}
+
+namespace {
+
+// What a mesh's build costs, roughly, before it is built: its triangles. Measured on
+// 2CylinderEngine's 29 meshes (docs/performance-log.md), the build time follows the triangle
+// count far more closely than the level does (a level-7 mesh of 191 triangles took 0.06 s, one
+// of 11,140 took 7.6 s). Only the order and the split between alone and together depend on it,
+// never the output.
+double estimated_cost(const SceneMeshPlan& entry) { return double(entry.triangles); }
+
+}  // namespace
+
+Result<std::vector<BuiltMesh>> build_plan_meshes(const PlannedScene& scene, SignMethod sign, bool progress) {
+    const std::vector<SceneMeshPlan>& meshes = scene.plan.meshes;
+    std::vector<std::size_t> order(meshes.size());
+    std::iota(order.begin(), order.end(), std::size_t(0));
+    std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+        return estimated_cost(meshes[a]) > estimated_cost(meshes[b]);
+    });
+    double total = 0.0;
+    for (const SceneMeshPlan& entry : meshes) total += estimated_cost(entry);
+    // Only small meshes go one a core: a large one built on one core decides when the group
+    // ends while the other cores idle (with a whole core's share as the limit, 2CylinderEngine
+    // at --max-level 6 built about 7% slower than one mesh after another, on a busy 2-core
+    // machine). An eighth of a core's share keeps the group's last mesh short.
+    const unsigned threads = hardware_threads();
+    const double share = total / double(8 * threads);
+    std::vector<std::size_t> alone, together;
+    for (std::size_t m : order) (threads > 1 && estimated_cost(meshes[m]) <= share ? together : alone).push_back(m);
+
+    std::vector<Result<BuiltMesh>> built(meshes.size(), Error{"not built"});
+    for (std::size_t m : alone) {
+        built[m] = build_plan_mesh(scene, m, sign, progress);
+        if (!built[m]) return built[m].error();
+    }
+    std::mutex report;
+    std::size_t finished = alone.size();
+    // One mesh a chunk: the builder's own loops then run on the thread that took the mesh.
+    parallel_for(together.size(), 1, [&](std::size_t begin, std::size_t end) {
+        for (std::size_t i = begin; i < end; ++i) {
+            const std::size_t m = together[i];
+            built[m] = build_plan_mesh(scene, m, sign, false);
+            if (!progress) continue;
+            std::lock_guard<std::mutex> lock(report);
+            const SceneMeshPlan& entry = meshes[m];
+            ++finished;
+            if (built[m])
+                std::fprintf(stderr,
+                             "mesh %zu of %zu (glTF mesh %d%s%s): %zu triangles, level %d: %zu cells in %.2f s "
+                             "(%zu of %zu done)\n",
+                             m, meshes.size(), entry.gltf_mesh, entry.name.empty() ? "" : " ", entry.name.c_str(),
+                             entry.triangles, entry.params.max_level, built[m]->stats.cells,
+                             built[m]->stats.seconds + built[m]->oracle_seconds, finished, meshes.size());
+        }
+    });
+    std::vector<BuiltMesh> out;
+    out.reserve(meshes.size());
+    for (Result<BuiltMesh>& b : built) {  // the first failure in plan order, whichever ran first
+        if (!b) return b.error();
+        out.push_back(std::move(b.value()));
+    }
     return out;
 }
 

@@ -28,6 +28,14 @@ struct BuiltMesh {
 };
 Result<BuiltMesh> build_plan_mesh(const PlannedScene& scene, std::size_t index, SignMethod sign, bool progress);
 
+// Every plan mesh, in plan order. The meshes are scheduled so that many small ones do not each
+// leave cores idle in their short coarse levels: a mesh of more than an eighth of a core's share
+// of the scene's triangles is built alone (the builder parallel inside), largest first; the rest
+// are spread over the cores one mesh per core, largest first. Each ADF is the same, byte for byte, as the one built
+// alone (the builder's output does not depend on how its loops were run). With progress, the
+// meshes built alone report their levels; the others a line each as they finish.
+Result<std::vector<BuiltMesh>> build_plan_meshes(const PlannedScene& scene, SignMethod sign, bool progress);
+
 // "instances": N, "adfs": M, "per_adf": [adf_json of each, with what placed it], the bounds.
 Json scene_json(const AdfScene& scene);
 void print_scene_summary(const AdfScene& scene);
