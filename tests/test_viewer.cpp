@@ -203,10 +203,11 @@ bool same_colour(const Rgba& a, const Rgba& b, std::size_t p) {
 }
 
 // The panel (render pass after the copy, under synchronization validation) draws in its window
-// and nowhere else: outside it, the presented frame is `vkadf render`'s, bit for bit.
+// and nowhere else: outside it, the presented frame is `vkadf render`'s, bit for bit. A resize
+// and back on the way re-creates the swapchain and the panel's framebuffers.
 TEST(Viewer, PanelDrawsOnlyInItsWindow) {
     VKADF_REQUIRE_PANEL();
-    const PanelRun r = run_with_panel(4, "");
+    const PanelRun r = run_with_panel(6, "1:400x300,3:480x320");
     ASSERT_EQ(r.shot.width, 480);
     ASSERT_EQ(r.shot.height, 320);
     ASSERT_EQ(r.ref.width, 480);
