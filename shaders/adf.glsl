@@ -9,14 +9,16 @@
 
 layout(constant_id = 0) const uint MODE = MODE_PSEUDO_TRICUBIC;
 layout(constant_id = 1) const uint GRADIENTS = GRADIENTS_OCT16;
+layout(constant_id = 5) const uint CORNERS = CORNERS_HASH;  // SPEC_CORNERS: hash or image bricks
 
 
 layout(set = 0, binding = BINDING_NODES) uniform usamplerBuffer node_texels;
 layout(set = 0, binding = BINDING_BUCKETS) uniform usamplerBuffer bucket_texels;
 layout(set = 0, binding = BINDING_CORNERS) uniform usamplerBuffer corner_texels;
+layout(set = 0, binding = BINDING_CORNER_IMAGE) uniform utexture3D corner_image;  // CORNERS_IMAGE
 
-// Where the ADF being read starts in each buffer (layout.h, "Scenes"): the tracer sets them for
-// each instance it traces; 0 for a buffer of one ADF.
+// Where the ADF being read starts in each buffer (layout.h, "Scenes"; corner_base: its first
+// brick on the image path): the tracer sets them for each instance it traces; 0 for one ADF.
 uint node_base = 0u, bucket_base = 0u, corner_base = 0u;
 
 // The buffers as layout.h describes them (texel indices are in range: see find_leaf()).
@@ -36,6 +38,7 @@ struct Leaf {
     float scale;     // 1 / size (a power of two)
     uvec3 cell;      // the cell's integer position at its level
     vec3 origin;     // the same as floats: cell_min * scale
+    uint brick;      // its parent's node index: the brick of its corners (CORNERS_IMAGE)
 };
 
 // Local coordinates in the cell of a point in root units (as LeafLookup::uvw in C++).
@@ -55,7 +58,9 @@ Leaf find_leaf(vec3 local) {
     uint kind = entry_kind(entry);
     uint level = entry_level(entry);
     uint node = entry_node(entry);
+    uint parent = node;  // a leaf entry names its parent
     for (; level < MAX_LEVEL && kind == KIND_INTERNAL; ++level) {
+        parent = node;
         uint shift = MAX_LEVEL - 1u - level;
         uint child = ((q.x >> shift) & 1u) | (((q.y >> shift) & 1u) << 1) | (((q.z >> shift) & 1u) << 2);
         uvec2 n = node_at(node);
@@ -70,6 +75,7 @@ Leaf find_leaf(vec3 local) {
     r.scale = scale;
     r.cell = q >> (MAX_LEVEL - level);
     r.origin = vec3(r.cell);
+    r.brick = parent;
     return r;
 }
 
@@ -106,9 +112,57 @@ vec4 corner_partials(uint slot) {
     return vec4(unpack_halves(corner_word(at)), unpack_halves(corner_word(at + 1u)));
 }
 
+// A corner's (f, fx, fy, fz) and tricubic partials from the words of its slot (layout.h), as a
+// brick texel holds them: the same decoding as corner_value(), so both paths agree bit for bit.
+vec4 slot_value(uvec4 w) {
+    if (MODE == MODE_TRILINEAR) return vec4(unpack_halves(w.x).x, 0.0, 0.0, 0.0);
+    if (GRADIENTS == GRADIENTS_FP16) return vec4(unpack_halves(w.x), unpack_halves(w.y));
+    return vec4(unpack_halves(w.x).x, decode_octahedral(octahedral_coordinates(w.x)));
+}
+vec4 slot_partials(uvec4 w) {
+    return GRADIENTS == GRADIENTS_FP16 ? vec4(unpack_halves(w.z), unpack_halves(w.w))
+                                       : vec4(unpack_halves(w.y), unpack_halves(w.z));
+}
+uvec4 brick_texel(uvec3 at) { return texelFetch(corner_image, ivec3(at), 0); }
+
+// The leaf's 8 corners from its brick: 8 independent fetches, no chains.
+Cell load_brick_cell(Leaf leaf) {
+    Cell cell;
+    uvec3 size = uvec3(textureSize(corner_image, 0));
+    // The image is 2^rx x 2^ry bricks across (upload.cpp): its rows are powers of two.
+    uint rx = uint(findLSB(size.x / BRICK_SIDE)), ry = uint(findLSB(size.y / BRICK_SIDE));
+    uvec3 a = brick_corner(corner_base + leaf.brick, rx, ry, leaf.cell & 1u);
+    uvec4 w0 = brick_texel(a), w1 = brick_texel(a + uvec3(1u, 0u, 0u));
+    uvec4 w2 = brick_texel(a + uvec3(0u, 1u, 0u)), w3 = brick_texel(a + uvec3(1u, 1u, 0u));
+    uvec4 w4 = brick_texel(a + uvec3(0u, 0u, 1u)), w5 = brick_texel(a + uvec3(1u, 0u, 1u));
+    uvec4 w6 = brick_texel(a + uvec3(0u, 1u, 1u)), w7 = brick_texel(a + uvec3(1u, 1u, 1u));
+    cell.v[0] = slot_value(w0);
+    cell.v[1] = slot_value(w1);
+    cell.v[2] = slot_value(w2);
+    cell.v[3] = slot_value(w3);
+    cell.v[4] = slot_value(w4);
+    cell.v[5] = slot_value(w5);
+    cell.v[6] = slot_value(w6);
+    cell.v[7] = slot_value(w7);
+    if (MODE == MODE_TRICUBIC) {
+        cell.m[0] = slot_partials(w0);
+        cell.m[1] = slot_partials(w1);
+        cell.m[2] = slot_partials(w2);
+        cell.m[3] = slot_partials(w3);
+        cell.m[4] = slot_partials(w4);
+        cell.m[5] = slot_partials(w5);
+        cell.m[6] = slot_partials(w6);
+        cell.m[7] = slot_partials(w7);
+    } else {
+        cell.m[0] = cell.m[1] = cell.m[2] = cell.m[3] = cell.m[4] = cell.m[5] = cell.m[6] = cell.m[7] = vec4(0.0);
+    }
+    return cell;
+}
+
 // The leaf's 8 corners, each found by its position. Written out corner by corner (no loop):
 // see the note on reconstruct().
 Cell load_cell(Leaf leaf) {
+    if (CORNERS == CORNERS_IMAGE) return load_brick_cell(leaf);
     Cell cell;
     uint shift = MAX_LEVEL - leaf.level;
     uvec3 p0 = leaf.cell << shift, p1 = (leaf.cell + 1u) << shift;

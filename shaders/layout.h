@@ -15,6 +15,7 @@ using uint = std::uint32_t;
 using vec4 = glm::vec4;
 using vec3 = glm::vec3;
 using uvec4 = glm::uvec4;
+using uvec3 = glm::uvec3;
 using glm::abs;
 using glm::max;
 using vec2 = glm::vec2;
@@ -71,7 +72,8 @@ VKADF_CONST CORNERS_PER_LEAF = 8u;
 // The entry grid spares every descent its first ENTRY_LEVEL steps: one uint per cell of level
 // ENTRY_LEVEL (x fastest, then y, then z), kind | level << 2 | node << 6, describing the node
 // that holds the cell: the internal node of the cell itself (level ENTRY_LEVEL), or the leaf
-// that covers it, of that level or coarser (node 0, unused).
+// that covers it, of that level or coarser (node: the leaf's parent, whose corner brick it reads on the
+// image path; 0 for a root leaf).
 VKADF_CONST ENTRY_LEVEL = 4u;
 VKADF_CONST ENTRY_SIDE = 1u << ENTRY_LEVEL;
 VKADF_CONST ENTRY_CELLS = ENTRY_SIDE * ENTRY_SIDE * ENTRY_SIDE;
@@ -213,6 +215,38 @@ VKADF_FN vec3 decode_octahedral(vec2 e) {
     return n * r;
 }
 
+// ---- Corner samples: bricks in a 3D image (the other corner path) ---------------------------
+// A GpuAdf holds its corners either in the hash above (CORNERS_HASH: smallest, and fastest on
+// CPU devices) or in bricks of a 3D image (CORNERS_IMAGE: 8 independent texel fetches from one
+// small block, which GPUs cache well). Every internal node n of the GPU octree owns brick n: the
+// BRICK_SIDE^3 corners of its 8 children (a corner shared by two children is one texel), whatever
+// the children's kinds; so a leaf's brick is its parent's node index, found by the descent
+// itself, and its corner c = i + 2j + 4k is brick texel (cell & 1) + (i, j, k). A leaf of the
+// entry grid (level <= ENTRY_LEVEL) has its parent's node index in its entry word's node field;
+// a root leaf (no internal node) has brick 0 to itself. Bricks of a scene's ADFs are numbered
+// one after the other: the instance record's corner base is the ADF's first brick.
+// Brick b lies at brick position (b & (2^rx - 1), (b >> rx) & (2^ry - 1), b >> (rx + ry)) of the
+// image, rx and ry the image's brick rows as powers of two (the image's size says them), one
+// texel per corner holding the words of the corner's hash slot, bit for bit (so both paths
+// decode, and reconstruct, alike), in the unsigned format brick_format() names:
+//     trilinear:                        R16_UINT, the fp16 f
+//     oct16 gradients (not tricubic):   R32_UINT, the slot's uint
+//     fp16 gradients (not tricubic):    R32G32_UINT, the slot's two uints
+//     tricubic:                         R32G32B32A32_UINT, the slot's 3 (oct16) or 4 uints
+VKADF_CONST CORNERS_HASH = 0u;
+VKADF_CONST CORNERS_IMAGE = 1u;
+VKADF_CONST BRICK_SIDE = 3u;
+// Halves per corner of a brick: its texel's (a tricubic oct16 slot's 6 padded to 8).
+VKADF_FN uint brick_corner_halves(uint mode, uint gradients) {
+    return mode == MODE_TRICUBIC ? 8u : slot_halves(mode, gradients);
+}
+// The texel of corner `at` (0..2 each) of brick b.
+VKADF_FN uvec3 brick_corner(uint b, uint row_shift_x, uint row_shift_y, uvec3 at) {
+    uvec3 brick = uvec3(b & ((1u << row_shift_x) - 1u), (b >> row_shift_x) & ((1u << row_shift_y) - 1u),
+                        b >> (row_shift_x + row_shift_y));
+    return brick * BRICK_SIDE + at;
+}
+
 // ---- Descriptor bindings (set 0) --------------------------------------------------------------
 // The ADF is three uniform texel buffers, not storage buffers: lavapipe loads a storage buffer
 // lane by lane in a branchy loop, but fetches texels as one straight-line gather, which took a
@@ -229,16 +263,18 @@ VKADF_CONST BINDING_TILES = 8u;    // trace: uniform texel buffer R32_UINT, the 
 VKADF_CONST BINDING_INSTANCES = 9u;    // trace: uniform texel buffer R32G32B32A32_UINT, instance records (below)
 VKADF_CONST BINDING_BVH = 10u;         // trace: uniform texel buffer R32G32B32A32_UINT, the instances' BVH (below)
 VKADF_CONST BINDING_INSTANCE_ID = 11u; // trace: storage image r32ui, instance of the hit (below)
+VKADF_CONST BINDING_CORNER_IMAGE = 12u; // trace and probe: sampled 3D image, the corner bricks
+                                        // (CORNERS_IMAGE; a 1x1x1 stand-in for the hash path)
 VKADF_CONST BINDING_PROBE_POINTS = 3u;   // probe: storage buffer vec4 (world xyz)
 VKADF_CONST BINDING_PROBE_RESULTS = 4u;  // probe: storage buffer vec4 (distance, gradient)
 VKADF_CONST BINDING_PROBE_CELLS = 5u;    // probe: storage buffer uvec4 (leaf level, cell position)
 
 // Specialization constants of every pipeline: the reconstruction mode (MODE_*), the gradient
-// format (GRADIENTS_*) and, for the tracer, whether the shading effects (soft shadows, ambient
+// format (GRADIENTS_*), the corner path (CORNERS_*) and, for the tracer, whether the shading effects (soft shadows, ambient
 // occlusion) are compiled in and whether it traces at all (misses only: the tiles whose rays
 // cannot reach a cell that can hold the surface). Pipeline i of a shader has mode i % MODE_COUNT, gradient
-// format (i / MODE_COUNT) % 2, effects (i / (2 MODE_COUNT)) % 2 and misses-only
-// i / (4 MODE_COUNT). Both are variants of their own because lavapipe runs every instruction
+// format (i / MODE_COUNT) % 2, effects (i / (2 MODE_COUNT)) % 2, misses-only
+// (i / (4 MODE_COUNT)) % 2 and corner path i / (8 MODE_COUNT). Both are variants of their own because lavapipe runs every instruction
 // that is compiled in, under a mask, even where no lane needs it: an if skips nothing, and a
 // loop runs its body at least once (7 ms of a 512² frame for the effects; a tile of misses
 // costs the tracer's whole code once).
@@ -248,7 +284,8 @@ VKADF_CONST SPEC_EFFECTS = 2u;
 VKADF_CONST SPEC_MISSES_ONLY = 3u;
 // Not a variant: one value per device, whether halves are decoded exactly (numerics.glsl).
 VKADF_CONST SPEC_EXACT_HALVES = 4u;
-VKADF_CONST PIPELINE_VARIANTS = 8u * MODE_COUNT;
+VKADF_CONST SPEC_CORNERS = 5u;
+VKADF_CONST PIPELINE_VARIANTS = 16u * MODE_COUNT;
 
 // ---- Tracer ---------------------------------------------------------------------------------
 VKADF_CONST VIEW_SHADED = 0u;
@@ -337,6 +374,7 @@ VKADF_CONST MAX_INSTANCES = (1u << 24) - 1u;  // instance indices fit the instan
 //  3 up        f xyz; w: bucket base (first bucket word)
 //  4 rotation  f (x, y, z, w) unit quaternion ADF -> world (similarity transforms)
 //  5 normal_x  f xyz: row 0 of the normal matrix (inverse transpose, other transforms); w: corner base
+//                 (hash path: first corner texel; image path: first brick)
 //  6 normal_y  f xyz: row 1; w: the ADF's max level
 //  7 normal_z  f xyz: row 2; w: the id written to the instance target
 //  8 depth_z   f clip z of a hit point p (root units) = dot(depth_z, vec4(p, 1))

@@ -1,5 +1,6 @@
 #version 450
 #extension GL_GOOGLE_include_directive : require
+#extension GL_EXT_samplerless_texture_functions : require
 // Evaluates the GPU reconstruction at a list of world points, exactly as the tracer does
 // (same descent, same cell loading, the same forms of the 7 steps), so tests can hold it
 // against the C++ reference.

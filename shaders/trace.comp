@@ -1,5 +1,6 @@
 #version 450
 #extension GL_GOOGLE_include_directive : require
+#extension GL_EXT_samplerless_texture_functions : require
 // Sphere tracing of ADF instances: one invocation per pixel. Rays follow docs/conventions.md. The
 // world ray walks a BVH of the instances' bounds (layout.h, "Scenes"); in each instance it
 // enters it is traced in that ADF's root units, and the nearest hit is kept. The walk in an

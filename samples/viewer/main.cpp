@@ -51,6 +51,7 @@ struct Options {
     int frames = 0;  // 0: until the window closes
     std::string screenshot;
     bool validation = false;
+    std::optional<vkadf::CornerPath> corners;  // unset: the device's choice
     // --events: scripted input, so tests reach the key and resize paths without a person.
     struct Event {
         int frame = 0;
@@ -109,6 +110,7 @@ std::optional<int> parse_options(int argc, char** argv, Options& o) {
     options::add_integer(app, "--frames", o.frames, 1, 1000000, "render N frames, then exit");
     app.add_option("--screenshot", o.screenshot, "with --frames: save the last presented frame")->type_name("OUT.png");
     options::add_validation_flag(app, o.validation, false);
+    options::add_corners_option(app, o.corners);
     options::add_parsed(app, "--events", o.events, parse_events,
                         "for tests: at frame F press key E (1, 2, 3, N, L, S, V, F)\n"
                         "or resize the window (E = WxH)")
@@ -156,6 +158,8 @@ private:
     void update_title(double frame_ms);
     void shutdown();
 
+    // --corners, or the device's own choice.
+    CornerPath corner_path() const { return options_.corners.value_or(preferred_corner_path(*context_)); }
     static void on_key(GLFWwindow* window, int key, int scancode, int action, int mods);
     static void on_scroll(GLFWwindow* window, double dx, double dy);
 
@@ -264,7 +268,7 @@ Result<void> Viewer::load_input() {
         if (options_.mode && *options_.mode != scene->adfs[0].mode)
             return Error{"--mode " + std::string(to_string(*options_.mode)) + " does not match the scene '" + path +
                          "', whose ADFs are " + to_string(scene->adfs[0].mode)};
-        auto gpu = upload_adfs(*context_, scene->adfs);
+        auto gpu = upload_adfs(*context_, scene->adfs, corner_path());
         if (!gpu) return gpu.error();
         mode_ = scene->adfs[0].mode;
         adfs_[mode_] = gpu.value();
@@ -279,7 +283,7 @@ Result<void> Viewer::load_input() {
     if (options_.mode && *options_.mode != adf->mode)
         return Error{"--mode " + std::string(to_string(*options_.mode)) + " does not match '" + path +
                      "', which holds a " + to_string(adf->mode) + " ADF (give the mesh to build other modes)"};
-    auto gpu = upload_adf(*context_, adf.value());
+    auto gpu = upload_adf(*context_, adf.value(), corner_path());
     if (!gpu) return gpu.error();
     mode_ = adf->mode;
     adfs_[mode_] = gpu.value();
@@ -308,7 +312,7 @@ Result<Mode> Viewer::ensure_mode(Mode mode) {
     std::printf("built %s ADF: %zu leaves, %zu corners, %.1f MiB, %.2f s\n", to_string(mode), stats.leaves,
                 stats.corners, double(stats.bytes) / (1024.0 * 1024.0), stats.seconds);
     std::fflush(stdout);
-    auto gpu = upload_adf(*context_, adf.value());
+    auto gpu = upload_adf(*context_, adf.value(), corner_path());
     if (!gpu) return gpu.error();
     adfs_[mode] = gpu.value();
     if (Result<void> s = tracer_->prepare(trace_kind(adfs_[mode], VK_FORMAT_R8G8B8A8_UNORM, true)); !s)

@@ -192,6 +192,13 @@ CLI::Option* add_validation_flag(CLI::App& app, bool& on, bool from_environment)
                             ";\nany message it reports makes the exit status 1");
 }
 
+CLI::Option* add_corners_option(CLI::App& app, std::optional<CornerPath>& corners) {
+    return add_parsed(app, "--corners", corners, parse_corner_path,
+                      "corner samples in a perfect hash (hash) or in bricks of a 3D image (image);\n"
+                      "default: image on discrete and integrated GPUs, hash on CPU devices")
+        ->type_name("hash|image");
+}
+
 namespace {
 
 // CLI11's help with the usage line and the description first, as vkadf's tools have always

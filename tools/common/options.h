@@ -84,6 +84,10 @@ std::vector<CLI::Option*> add_build_options(CLI::App& app, MeshBuild& build, con
 // on too (the vkadf CLI and the reproduction).
 CLI::Option* add_validation_flag(CLI::App& app, bool& on, bool from_environment);
 
+// --corners hash|image: where the GpuAdf keeps its corner samples (vkadf/gpu.h, CornerPath);
+// unset, the device's own choice (preferred_corner_path).
+CLI::Option* add_corners_option(CLI::App& app, std::optional<CornerPath>& corners);
+
 // ---- Help --------------------------------------------------------------------------------
 // CLI11's generated help, after vkadf's usage line ("usage: vkadf build MESH.glb -o OUT.adf
 // [options]") and the description.

@@ -3,6 +3,7 @@
 #include <cstdio>
 #include <fstream>
 #include <memory>
+#include <optional>
 #include <sstream>
 
 #include <unistd.h>
@@ -21,6 +22,7 @@ namespace {
 struct BenchOptions {
     std::vector<std::string> inputs;
     std::string modes = "trilinear,pseudo-tricubic", json;
+    std::string corners;  // comma-separated corner paths; empty: the device's choice
     glm::ivec2 size{512, 512};
     int frames = 20, warmup = 3, sweep = 0, batch = 8;
     options::CameraOptions camera;
@@ -47,6 +49,7 @@ int run_bench(const BenchOptions& o) {
         bool effects = false;
         bool cull = true;
         bool cross_clear = true;
+        std::optional<CornerPath> corners = std::nullopt;  // unset: the device's choice
         // A scene file: every instance in one trace (loaded.adf is unused).
         std::shared_ptr<const AdfScene> scene = nullptr;
         std::vector<TraceInstance> instances = {};
@@ -112,9 +115,30 @@ int run_bench(const BenchOptions& o) {
         }
     }
 
+    if (!o.corners.empty()) {
+        // Each input once per corner path, side by side in one run.
+        std::vector<CornerPath> paths;
+        std::stringstream list(o.corners);
+        for (std::string name; std::getline(list, name, ',');) {
+            auto path = parse_corner_path(name);
+            if (!path) return fail("--corners: " + path.message());
+            paths.push_back(path.value());
+        }
+        std::vector<Input> each;
+        for (const Input& input : inputs)
+            for (CornerPath path : paths) {
+                Input with_path = input;
+                with_path.label += std::string(" ") + to_string(path);
+                with_path.corners = path;
+                each.push_back(std::move(with_path));
+            }
+        inputs = std::move(each);
+    }
+
     auto context = make_context(o.validation);
     if (!context) return fail(context.message());
     Context& ctx = *context.value();
+    const CornerPath device_corners = preferred_corner_path(ctx);
     auto tracer = Tracer::create(ctx);
     if (!tracer) return fail(tracer.message());
 
@@ -135,7 +159,9 @@ int run_bench(const BenchOptions& o) {
         }
     };
     for (std::size_t k = 0; k < inputs.size(); ++k) {
-        auto gpu = inputs[k].scene ? upload_adfs(ctx, inputs[k].scene->adfs) : upload_adf(ctx, inputs[k].loaded.adf);
+        const CornerPath corners = inputs[k].corners.value_or(device_corners);
+        auto gpu = inputs[k].scene ? upload_adfs(ctx, inputs[k].scene->adfs, corners)
+                                   : upload_adf(ctx, inputs[k].loaded.adf, corners);
         if (!gpu) {
             release();
             return fail(gpu.message());
@@ -229,6 +255,8 @@ int run_bench(const BenchOptions& o) {
         if (progress) std::fprintf(stderr, "\r  timing: view %d/%d", v + 1, views);
     }
     if (progress) std::fprintf(stderr, "\r%30s\r", "");
+    std::vector<std::pair<CornerPath, std::uint64_t>> uploaded;  // each run's corner path and bytes
+    for (const Run& run : runs) uploaded.push_back({run.gpu.corner_path, run.gpu.corner_bytes()});
     release();
     if (!status) return fail(status.message());
 
@@ -259,6 +287,8 @@ int run_bench(const BenchOptions& o) {
         }
         j["mode"] = label;
         j["tile_culling"] = inputs[k].cull;
+        j["corners"] = to_string(uploaded[k].first);
+        j["corner_bytes"] = uploaded[k].second;
         j["cross_clear_leaves"] = inputs[k].cross_clear;
         j["width"] = size.x;
         j["height"] = size.y;
@@ -293,8 +323,13 @@ int run_bench(const BenchOptions& o) {
     }
     std::printf("(%dx%d on %s; times in ms from GPU timestamps, %d frames after %d warm-up per view, %d per submit)\n",
                 size.x, size.y, ctx.device_name().c_str(), o.frames, o.warmup, o.batch);
+    std::printf("corners: ");
+    for (std::size_t k = 0; k < inputs.size(); ++k)
+        std::printf("%s%s %s %.3f MiB", k ? ", " : "", inputs[k].label.c_str(), to_string(uploaded[k].first),
+                    double(uploaded[k].second) / (1 << 20));
+    std::printf(" (the device's choice: %s)\n", to_string(device_corners));
     if (!o.json.empty()) {
-        Json out{{"device", ctx.device_name()}, {"modes", results}};
+        Json out{{"device", ctx.device_name()}, {"device_corners", to_string(device_corners)}, {"modes", results}};
         const std::string text = out.dump(2) + "\n";
         if (Result<void> s = write_file_atomically(o.json, std::vector<std::uint8_t>(text.begin(), text.end())); !s)
             return fail(s.message());
@@ -335,6 +370,10 @@ Command bench_command(CLI::App& vkadf) {
                   "also time each input with its clear leaves sphere-traced (the\n"
                   "same hits; what crossing them whole saves)");
     app->add_option("--json", o->json, "also write the results as JSON")->type_name("OUT.json");
+    app->add_option("--corners", o->corners,
+                    "comma-separated corner paths (hash, image): each input once per path,\n"
+                    "in one run (default: the device's choice; image on GPUs, hash on CPU devices)")
+        ->type_name("LIST");
     options::add_validation_flag(*app, o->validation, true);
     options::add_build_options(*app, o->build, "Build options, when IN is a mesh (--modes replaces --mode)", false);
     return {app, "an input (IN.adf or MESH.glb)", [o] { return run_bench(*o); }};

@@ -1,4 +1,5 @@
 #include <cstdio>
+#include <optional>
 
 #include "cli.h"
 #include "scene.h"
@@ -46,6 +47,7 @@ Command info_command(CLI::App& vkadf) {
     struct InfoOptions {
         std::string input;
         bool json = false;
+        std::optional<CornerPath> corners;
     };
     auto o = std::make_shared<InfoOptions>();
     CLI::App* app = add_command(vkadf, "info", "what an .adf or scene file holds", "IN.adf|SCENE.glb [--json]",
@@ -53,6 +55,10 @@ Command info_command(CLI::App& vkadf) {
                                 "glTF file as `build --scene` numbers them.");
     app->add_option("IN.adf", o->input, "the ADF, scene file or glTF file")->required();
     app->add_flag("--json", o->json, "print it as one JSON object");
+    options::add_corners_option(*app, o->corners)
+        ->description(
+            "also say what the corner samples take on this path (hash, image) and which path this\n"
+            "machine's Vulkan device picks by itself (image on GPUs, hash on CPU devices)");
     return {app, "one .adf file", [o] {
                 if (is_mesh_path(o->input)) return gltf_info(o->input, o->json);
                 if (is_scene_file(o->input)) {
@@ -66,10 +72,32 @@ Command info_command(CLI::App& vkadf) {
                 }
                 auto adf = load_adf(o->input);
                 if (!adf) return fail(adf.message());
-                if (o->json)
-                    std::printf("%s\n", adf_json(adf.value()).dump().c_str());
-                else
+                Json corners;
+                if (o->corners) {
+                    // The device's choice needs the device: only asked for with --corners.
+                    auto context = make_context(false);
+                    if (!context) return fail(context.message());
+                    const GpuFootprint hash = gpu_footprint(adf.value());
+                    const std::size_t bytes = *o->corners == CornerPath::image ? corner_image_bytes(adf.value())
+                                                                               : hash.hash_bytes + hash.corner_bytes;
+                    corners = {{"corners", to_string(*o->corners)},
+                               {"corner_bytes", bytes},
+                               {"device", context.value()->device_name()},
+                               {"device_corners", to_string(preferred_corner_path(*context.value()))}};
+                }
+                if (o->json) {
+                    Json j = adf_json(adf.value());
+                    if (o->corners) j.update(corners);
+                    std::printf("%s\n", j.dump().c_str());
+                } else {
                     print_adf_summary(adf.value());
+                    if (o->corners)
+                        std::printf("corners on the %s path: %.3f MiB; %s picks the %s path\n",
+                                    std::string(corners["corners"]).c_str(),
+                                    double(std::size_t(corners["corner_bytes"])) / (1 << 20),
+                                    std::string(corners["device"]).c_str(),
+                                    std::string(corners["device_corners"]).c_str());
+                }
                 return 0;
             }};
 }

@@ -2,6 +2,7 @@
 #include <chrono>
 #include <cstdio>
 #include <functional>
+#include <optional>
 
 #include "cli.h"
 #include "scene.h"
@@ -30,6 +31,7 @@ struct RenderOptions {
     TraceOptions trace;
     options::MeshBuild build;
     bool exact = false, validation = false, json = false, quiet = false;
+    std::optional<CornerPath> corners;  // unset: the device's choice
 };
 
 Result<void> write_outputs(const RenderOptions& o, const Frame& frame) {
@@ -103,7 +105,7 @@ int run_scene_render(const RenderOptions& o, const TraceOptions& options) {
     auto context = make_context(o.validation);
     if (!context) return fail(context.message());
     Context& ctx = *context.value();
-    auto gpu = upload_adfs(ctx, scene->adfs);
+    auto gpu = upload_adfs(ctx, scene->adfs, o.corners.value_or(preferred_corner_path(ctx)));
     if (!gpu) return fail(gpu.message());
     GpuAdf gpu_adf = gpu.value();
     const std::vector<TraceInstance> instances = trace_instances(scene.value());
@@ -124,6 +126,8 @@ int run_scene_render(const RenderOptions& o, const TraceOptions& options) {
         const TraceCamera trace = trace_camera(camera, std::uint32_t(o.size.x), std::uint32_t(o.size.y));
         Json description = scene_json(scene.value());
         description.erase("per_adf");  // `vkadf info --json` has them
+        description["corners"] = to_string(gpu_adf.corner_path);
+        description["corner_bytes"] = gpu_adf.corner_bytes();
         status = timed_render(o, ctx, description, [&](FrameTiming* timing, bool read_back) {
             return renderer.value()->render(gpu_adf, trace, options, instances, timing, read_back);
         });
@@ -174,7 +178,7 @@ int run_render(const RenderOptions& o) {
     auto context = make_context(o.validation);
     if (!context) return fail(context.message());
     Context& ctx = *context.value();
-    auto gpu = upload_adf(ctx, adf);
+    auto gpu = upload_adf(ctx, adf, o.corners.value_or(preferred_corner_path(ctx)));
     if (!gpu) return fail(gpu.message());
     GpuAdf gpu_adf = gpu.value();
     int status = 0;
@@ -190,7 +194,10 @@ int run_render(const RenderOptions& o) {
             return fail(renderer.message());
         }
         const Camera camera = orbit_camera(orbit, adf.bbox_min, adf.bbox_max, float(fov));
-        status = timed_render(o, ctx, adf_json(adf), [&](FrameTiming* timing, bool read_back) {
+        Json description = adf_json(adf);
+        description["corners"] = to_string(gpu_adf.corner_path);
+        description["corner_bytes"] = gpu_adf.corner_bytes();
+        status = timed_render(o, ctx, description, [&](FrameTiming* timing, bool read_back) {
             return renderer.value()->render(gpu_adf, camera, options, timing, read_back);
         });
     }
@@ -228,6 +235,7 @@ Command render_command(CLI::App& vkadf) {
     adf_only.push_back(
         app->add_flag("--shadows", o->trace.soft_shadows, "soft shadows of the key light, traced through the ADF"));
     adf_only.push_back(app->add_flag("--ao", o->trace.ambient_occlusion, "ambient occlusion from the ADF's distances"));
+    adf_only.push_back(options::add_corners_option(*app, o->corners));
     options::add_validation_flag(*app, o->validation, true);
     app->add_flag("--json", o->json, "print timings and statistics as JSON");
     app->add_flag("--quiet", o->quiet, "no build progress");

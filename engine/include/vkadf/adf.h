@@ -79,6 +79,9 @@ struct GpuFootprint {
     std::size_t bytes() const { return node_bytes + hash_bytes + corner_bytes; }
 };
 GpuFootprint gpu_footprint(const Adf& adf);
+// The corner bytes of the other corner path (vkadf/gpu.h, CornerPath::image): the texels of one
+// brick of 3x3x3 corners per internal node, before the image's rounding up to whole rows.
+std::size_t corner_image_bytes(const Adf& adf);
 // Rounds every corner value to what the GPU stores: fp16 values, gradients as adf.gradients
 // says (oct16: unit vectors). build_adf's output already is; apply it to an ADF made by hand
 // before holding GPU results against the C++ reconstruction.

@@ -123,13 +123,27 @@ struct GpuImage {
     VkDeviceSize bytes = 0;  // size of its memory
 };
 
+// Where a GpuAdf keeps its corner samples (shaders/layout.h): a perfect hash of corner
+// positions in a texel buffer (hash: the smallest, and the fastest on CPU devices, whose texel
+// gathers pay for every fetch alike), or bricks of the corners of each internal node's children in
+// a 3D image (image: 8 independent fetches from one small block per cell, which GPU texture
+// caches serve well; about 5x the hash's bytes for pseudo-tricubic oct16).
+enum class CornerPath : std::uint32_t { hash = 0, image = 1 };
+const char* to_string(CornerPath path);
+// "hash" or "image"; an error naming both otherwise.
+Result<CornerPath> parse_corner_path(const std::string& text);
+// The device's own choice: image on discrete and integrated GPUs, hash on CPU (and other)
+// devices (VkPhysicalDeviceType).
+CornerPath preferred_corner_path(VkPhysicalDeviceType type);
+
 // What the tracer needs to know of one ADF on the device, besides its buffers.
 struct GpuAdfInfo {
     std::uint32_t max_level = 0;
     glm::dvec3 root_min{0.0};
     double root_size = 1.0;
     glm::vec3 bbox_min{0.0f}, bbox_max{0.0f};
-    // Where it starts in the three buffers (shaders/layout.h, "Scenes"), in their texels.
+    // Where it starts in the three buffers (shaders/layout.h, "Scenes"), in their texels; on
+    // the image path corner_base is its first brick.
     std::uint32_t node_base = 0, bucket_base = 0, corner_base = 0;
     // The cells of level 5 (a 32^3 grid over the root cube) that can hold the surface, as
     // x | y << 8 | z << 16: the tracer traces only the image tiles that can see one of them.
@@ -146,20 +160,36 @@ struct GpuAdfInfo {
 struct GpuAdf {
     Mode mode = Mode::pseudo_tricubic;
     Gradients gradients = Gradients::oct16;
-    GpuBuffer nodes;               // headers, entry grids and internal nodes (shaders/layout.h)
-    GpuBuffer buckets;             // seeds of the corner hashes
-    GpuBuffer corners;             // the corner samples, by hash slot
+    CornerPath corner_path = CornerPath::hash;
+    GpuBuffer nodes;    // headers, entry grids and internal nodes (shaders/layout.h)
+    GpuBuffer buckets;  // seeds of the corner hashes (image path: a 4-byte stand-in)
+    GpuBuffer corners;  // the corner samples, by hash slot (image path: a 4-byte stand-in)
+    // The corner bricks of all its ADFs, sampled, in SHADER_READ_ONLY_OPTIMAL (hash path: a
+    // 1x1x1 stand-in).
+    GpuImage corner_image;
     std::vector<GpuAdfInfo> adfs;  // in upload order
     // Unique per upload on its context (Vulkan may hand out the same handle values again
     // after a destroy): what a TraceBinding is checked against.
     std::uint64_t upload_id = 0;
-    VkDeviceSize bytes() const { return nodes.size + buckets.size + corners.size; }
+    // The bytes of the corner samples as the path stores them: hash seeds and slots, or the
+    // brick image's texels.
+    VkDeviceSize corner_bytes() const {
+        return corner_path == CornerPath::image ? corner_image_texel_bytes : buckets.size + corners.size;
+    }
+    VkDeviceSize bytes() const { return nodes.size + corner_bytes(); }
+    VkDeviceSize corner_image_texel_bytes = 0;  // the brick image's texels, packed (image path)
 };
 // Validates the ADFs (validate(const Adf&)) first: nothing is created for an invalid one, nor for
 // ADFs of different modes or gradient formats. Submits the copy to the context's queue and waits
 // for it: when it returns the buffers are visible to compute shaders of later submissions.
+// Without a corner path, the device's own (preferred_corner_path). The image path refuses ADFs
+// whose bricks do not fit the device's maxImageDimension3D (ErrorKind::limit).
 Result<GpuAdf> upload_adf(Context& context, const Adf& adf);
 Result<GpuAdf> upload_adfs(Context& context, std::span<const Adf> adfs);
+Result<GpuAdf> upload_adfs(Context& context, std::span<const Adf> adfs, CornerPath corner_path);
+Result<GpuAdf> upload_adf(Context& context, const Adf& adf, CornerPath corner_path);
+// preferred_corner_path of the context's device.
+CornerPath preferred_corner_path(const Context& context);
 void destroy_gpu_adf(Context& context, GpuAdf& adf);
 
 // The upload without the wait, for a host that streams ADFs in while it renders: the copies are
@@ -174,6 +204,8 @@ struct PendingUpload {
 };
 Result<PendingUpload> record_upload_adf(Context& context, const Adf& adf, VkCommandBuffer cmd);
 Result<PendingUpload> record_upload_adfs(Context& context, std::span<const Adf> adfs, VkCommandBuffer cmd);
+Result<PendingUpload> record_upload_adfs(Context& context, std::span<const Adf> adfs, CornerPath corner_path,
+                                         VkCommandBuffer cmd);
 void finish_upload(Context& context, PendingUpload& upload);
 
 }  // namespace vkadf

@@ -140,13 +140,14 @@ TraceCamera trace_camera(const Camera& camera, std::uint32_t width, std::uint32_
 // Any perspective projection works, off-centre included.
 Result<TraceCamera> trace_camera(const glm::mat4& view, const glm::mat4& projection);
 
-// What a set of pipelines is compiled for: the ADF's reconstruction and gradient format, the
-// colour target's format, and whether soft shadows and ambient occlusion are compiled in.
+// What a set of pipelines is compiled for: the ADF's reconstruction, gradient format and corner
+// path, the colour target's format, and whether soft shadows and ambient occlusion are compiled in.
 struct TraceKind {
     Mode mode = Mode::pseudo_tricubic;
     Gradients gradients = Gradients::oct16;
     VkFormat colour_format = VK_FORMAT_R8G8B8A8_UNORM;
     bool effects = false;
+    CornerPath corners = CornerPath::hash;
     bool operator==(const TraceKind&) const = default;
 };
 TraceKind trace_kind(const GpuAdf& adf, VkFormat colour_format = VK_FORMAT_R8G8B8A8_UNORM, bool effects = false);

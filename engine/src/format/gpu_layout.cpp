@@ -9,6 +9,7 @@
 #include "format/gpu_layout.h"
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -108,6 +109,27 @@ bool build_hash(const std::vector<Key>& keys, std::uint32_t bucket_count, std::u
 
 std::uint32_t pack_half(float value) { return glm::packHalf1x16(value); }
 
+// The words of a corner's slot (layout.h: "Corner samples") from its decoded values; a trilinear
+// slot's one half in the low bits of w[0]. Returns how many words it wrote.
+std::uint32_t slot_words(Mode mode, Gradients gradients, const float* v, std::uint32_t* w) {
+    if (mode == Mode::trilinear) {
+        w[0] = pack_half(v[0]);
+        return 1;
+    }
+    std::uint32_t n = 0;
+    if (gradients == Gradients::fp16) {
+        w[n++] = pack_half(v[0]) | (pack_half(v[1]) << 16);
+        w[n++] = pack_half(v[2]) | (pack_half(v[3]) << 16);
+    } else {
+        w[n++] = pack_half(v[0]) | (std::uint32_t(encode_octahedral({v[1], v[2], v[3]})) << 16);
+    }
+    if (mode == Mode::tricubic) {
+        w[n++] = pack_half(v[4]) | (pack_half(v[5]) << 16);
+        w[n++] = pack_half(v[6]) | (pack_half(v[7]) << 16);
+    }
+    return n;
+}
+
 }  // namespace
 
 float round_to_fp16(float value) {
@@ -175,8 +197,9 @@ void quantize_corners(Adf& adf) {
         quantize_corner(adf.mode, adf.gradients, &adf.corner_values[i]);
 }
 
-Result<GpuLayout> encode_gpu_layout(const Adf& adf) {
+Result<GpuLayout> encode_gpu_layout(const Adf& adf, CornerPath corner_path) {
     GpuLayout gpu;
+    gpu.corner_path = corner_path;
     const std::size_t count = adf.nodes.size();
 
     // 1. Positions of all nodes (breadth-first, so a parent is always done before its children)
@@ -184,6 +207,7 @@ Result<GpuLayout> encode_gpu_layout(const Adf& adf) {
     std::vector<std::uint8_t> level(count, 0);
     std::vector<glm::uvec3> cell(count, glm::uvec3(0));
     std::vector<std::uint32_t> rank(count, 0);
+    std::vector<std::uint32_t> parent_rank(count, 0);  // a root leaf's: 0 (layout.h)
     std::uint32_t internal = 0;
     for (std::size_t i = 0; i < count; ++i) {
         const std::uint32_t word = adf.nodes[i];
@@ -191,6 +215,7 @@ Result<GpuLayout> encode_gpu_layout(const Adf& adf) {
         rank[i] = internal++;
         const std::uint32_t first = L::file_node_payload(word);
         for (std::uint32_t c = 0; c < 8; ++c) {
+            parent_rank[first + c] = rank[i];
             level[first + c] = std::uint8_t(level[i] + 1);
             cell[first + c] = 2u * cell[i] + glm::uvec3(c & 1u, (c >> 1) & 1u, (c >> 2) & 1u);
         }
@@ -235,7 +260,7 @@ Result<GpuLayout> encode_gpu_layout(const Adf& adf) {
     for (std::size_t i = 0; i < count; ++i) {
         const std::uint32_t kind = gpu_kind(i);
         if (level[i] > S || (kind == L::KIND_INTERNAL && level[i] < S)) continue;
-        const std::uint32_t entry = L::entry_word(kind, level[i], kind == L::KIND_INTERNAL ? rank[i] : 0u);
+        const std::uint32_t entry = L::entry_word(kind, level[i], kind == L::KIND_INTERNAL ? rank[i] : parent_rank[i]);
         const std::uint32_t span = 1u << (S - level[i]);
         const glm::uvec3 first = cell[i] * span;
         for (std::uint32_t z = 0; z < span; ++z)
@@ -289,7 +314,36 @@ Result<GpuLayout> encode_gpu_layout(const Adf& adf) {
     }
     gpu.stored_corners = keys.size();
 
+    if (corner_path == CornerPath::image) {
+        // 3'. The bricks: each leaf's 8 corners into its parent's brick (layout.h), as the words
+        // their hash slots would hold.
+        const std::uint32_t halves = L::brick_corner_halves(std::uint32_t(adf.mode), std::uint32_t(adf.gradients));
+        constexpr std::uint32_t corners_per_brick = L::BRICK_SIDE * L::BRICK_SIDE * L::BRICK_SIDE;
+        gpu.brick_count = std::max(internal, 1u);
+        gpu.bricks.assign(std::size_t(gpu.brick_count) * corners_per_brick * halves, 0);
+        for (std::size_t i = 0; i < count; ++i) {
+            const std::uint32_t word = adf.nodes[i];
+            if (kind_of(word) == L::KIND_INTERNAL) continue;
+            const std::uint32_t leaf = L::file_node_payload(word);
+            const glm::uvec3 offset = cell[i] & 1u;
+            for (std::uint32_t c = 0; c < 8; ++c) {
+                const glm::uvec3 at = offset + glm::uvec3(c & 1u, (c >> 1) & 1u, (c >> 2) & 1u);
+                const std::size_t texel = std::size_t(parent_rank[i]) * corners_per_brick + at.x +
+                                          L::BRICK_SIDE * (at.y + L::BRICK_SIDE * at.z);
+                std::uint32_t words[4] = {0, 0, 0, 0};
+                slot_words(adf.mode, adf.gradients, decoded_corner(adf.leaf_corners[8 * std::size_t(leaf) + c]), words);
+                for (std::uint32_t h = 0; h < halves; ++h)
+                    gpu.bricks[texel * halves + h] = std::uint16_t(words[h / 2] >> (16 * (h & 1u)));
+            }
+        }
+    }
+
     // 3. The hash: a full table first, a little emptier on each failure.
+    if (corner_path == CornerPath::image) {
+        gpu.header.tree = glm::uvec4(gpu_kind(0), internal, adf.max_level, std::uint32_t(adf.mode));
+        gpu.header.hash = glm::uvec4(0u, 0u, std::uint32_t(adf.gradients), glm::floatBitsToUint(max_error));
+        return gpu;
+    }
     const std::size_t n = std::max<std::size_t>(keys.size(), 1);
     const std::uint32_t bucket_count = std::uint32_t(std::max<double>(1.0, std::ceil(double(n) / kKeysPerBucket)));
     std::vector<std::uint32_t> seeds, slot_of_key;
@@ -314,7 +368,6 @@ Result<GpuLayout> encode_gpu_layout(const Adf& adf) {
 
     // 4. The slots, quantized (layout.h: "Corner samples").
     const std::uint32_t x2 = words_per_slot_x2(adf.mode, adf.gradients);
-    const bool fp16 = adf.gradients == Gradients::fp16;
     gpu.corners.assign((std::size_t(slot_count) * x2 + 1) / 2, 0u);
     std::vector<float> v(per_corner);
     for (std::size_t k = 0; k < keys.size(); ++k) {
@@ -324,17 +377,7 @@ Result<GpuLayout> encode_gpu_layout(const Adf& adf) {
             gpu.corners[s / 2] |= pack_half(v[0]) << (16 * (s & 1u));
             continue;
         }
-        std::uint32_t* w = &gpu.corners[std::size_t(s) * x2 / 2];
-        if (fp16) {
-            *w++ = pack_half(v[0]) | (pack_half(v[1]) << 16);
-            *w++ = pack_half(v[2]) | (pack_half(v[3]) << 16);
-        } else {
-            *w++ = pack_half(v[0]) | (std::uint32_t(encode_octahedral({v[1], v[2], v[3]})) << 16);
-        }
-        if (adf.mode == Mode::tricubic) {
-            *w++ = pack_half(v[4]) | (pack_half(v[5]) << 16);
-            *w++ = pack_half(v[6]) | (pack_half(v[7]) << 16);
-        }
+        slot_words(adf.mode, adf.gradients, v.data(), &gpu.corners[std::size_t(s) * x2 / 2]);
     }
     return gpu;
 }
@@ -384,7 +427,8 @@ Result<void> validate(const GpuLayout& gpu) {
     for (std::uint32_t entry : gpu.entries) {
         const std::uint32_t kind = L::entry_kind(entry), level = L::entry_level(entry), node = L::entry_node(entry);
         if (level > L::ENTRY_LEVEL) return fail("an entry has an unknown level");
-        if (kind == L::KIND_INTERNAL ? (level != L::ENTRY_LEVEL || node >= gpu.nodes.size()) : node != 0)
+        if (kind == L::KIND_INTERNAL ? (level != L::ENTRY_LEVEL || node >= gpu.nodes.size())
+                                     : node >= std::max<std::size_t>(gpu.nodes.size(), 1))
             return fail("an entry names a node out of range");
     }
     if (tree.x > L::KIND_CLEAR) return fail("unknown root kind");
@@ -404,11 +448,67 @@ Result<void> validate(const GpuLayout& gpu) {
         if (internal && (node.y <= i || std::size_t(node.y) + internal > gpu.nodes.size()))
             return fail("node " + std::to_string(i) + " has children out of order or out of range");
     }
+    if (gpu.corner_path == CornerPath::image) {
+        // Every leaf's brick is its parent's node index (or 0), in range by the checks above.
+        const std::size_t expected = std::max<std::size_t>(gpu.nodes.size(), 1) * L::BRICK_SIDE * L::BRICK_SIDE *
+                                     L::BRICK_SIDE * L::brick_corner_halves(tree.w, hash.z);
+        if (gpu.brick_count != std::max<std::size_t>(gpu.nodes.size(), 1) || gpu.bricks.size() != expected)
+            return fail("the corner bricks do not match the node count");
+        return success();
+    }
     if (hash.x == 0 || hash.y == 0) return fail("empty corner hash");
     if (gpu.buckets.size() * 2 < hash.x) return fail("bucket buffer shorter than its bucket count");
     const std::uint32_t x2 = words_per_slot_x2(Mode(tree.w), Gradients(hash.z));
     if (gpu.corners.size() * 2 < std::size_t(hash.y) * x2) return fail("corner buffer shorter than its slots");
     return success();
+}
+
+void gpu_brick_values(const GpuLayout& gpu, std::uint32_t brick, glm::uvec3 at, float* v) {
+    const Mode mode = Mode(gpu.header.tree.w);
+    const Gradients gradients = Gradients(gpu.header.hash.z);
+    const std::uint32_t halves = L::brick_corner_halves(std::uint32_t(mode), std::uint32_t(gradients));
+    const std::size_t texel = std::size_t(brick) * L::BRICK_SIDE * L::BRICK_SIDE * L::BRICK_SIDE + at.x +
+                              L::BRICK_SIDE * (at.y + L::BRICK_SIDE * at.z);
+    std::uint32_t w[4] = {0, 0, 0, 0};
+    for (std::uint32_t h = 0; h < halves; ++h)
+        w[h / 2] |= std::uint32_t(gpu.bricks[texel * halves + h]) << (16 * (h & 1u));
+    decode_slot(mode, gradients, w, v);
+}
+
+VkFormat brick_format(Mode mode, Gradients gradients) {
+    switch (L::brick_corner_halves(std::uint32_t(mode), std::uint32_t(gradients))) {
+        case 1: return VK_FORMAT_R16_UINT;
+        case 2: return VK_FORMAT_R32_UINT;
+        case 4: return VK_FORMAT_R32G32_UINT;
+        default: return VK_FORMAT_R32G32B32A32_UINT;
+    }
+}
+
+Result<BrickImageShape> brick_image_shape(std::uint64_t bricks, std::uint32_t max_side) {
+    const std::uint64_t texels_x = L::BRICK_SIDE;
+    const std::uint64_t most_x = max_side / texels_x, most_yz = max_side / L::BRICK_SIDE;
+    auto floor_log2 = [](std::uint64_t v) { return v ? std::uint32_t(63 - std::countl_zero(v)) : 0u; };
+    auto ceil_log2 = [](std::uint64_t v) { return v > 1 ? std::uint32_t(64 - std::countl_zero(v - 1)) : 0u; };
+    bricks = std::max<std::uint64_t>(bricks, 1);
+    if (most_x == 0 || most_yz == 0)
+        return Error{"a 3D image side of " + std::to_string(max_side) + " texels holds no corner brick",
+                     ErrorKind::limit};
+    // About a cube of bricks, its rows powers of two so that the shader finds a brick by shifts.
+    const std::uint64_t side = std::uint64_t(std::ceil(std::cbrt(double(bricks))));
+    BrickImageShape shape;
+    shape.row_shift_x = std::min(ceil_log2(side), floor_log2(most_x));
+    shape.row_shift_y = std::min(ceil_log2(side), floor_log2(most_yz));
+    const std::uint64_t per_slice = std::uint64_t(1) << (shape.row_shift_x + shape.row_shift_y);
+    const std::uint64_t deep = (bricks + per_slice - 1) / per_slice;
+    if (deep > most_yz)
+        return Error{"its " + std::to_string(bricks) + " corner bricks need a 3D image " +
+                         std::to_string(deep * L::BRICK_SIDE) + " texels deep (" + std::to_string(per_slice) +
+                         " bricks per slice), over the device's maxImageDimension3D of " + std::to_string(max_side) +
+                         "; use the hash corner path (--corners hash), a lower max level or a larger max error",
+                     ErrorKind::limit};
+    shape.extent = glm::uvec3(std::uint32_t(texels_x << shape.row_shift_x),
+                              std::uint32_t(L::BRICK_SIDE << shape.row_shift_y), std::uint32_t(deep * L::BRICK_SIDE));
+    return shape;
 }
 
 GpuLeaf gpu_find_leaf(const GpuLayout& gpu, glm::vec3 local) {
@@ -418,14 +518,16 @@ GpuLeaf gpu_find_leaf(const GpuLayout& gpu, glm::vec3 local) {
     const glm::uvec3 e = q >> (L::MAX_LEVEL - L::ENTRY_LEVEL);
     const std::uint32_t entry = gpu.entries[e.x + L::ENTRY_SIDE * (e.y + L::ENTRY_SIDE * e.z)];
     std::uint32_t kind = L::entry_kind(entry), level = L::entry_level(entry), node = L::entry_node(entry);
+    std::uint32_t parent = node;
     for (; level < L::MAX_LEVEL && kind == L::KIND_INTERNAL; ++level) {
+        parent = node;
         const std::uint32_t shift = L::MAX_LEVEL - 1 - level;
         const std::uint32_t child = ((q.x >> shift) & 1u) | (((q.y >> shift) & 1u) << 1) | (((q.z >> shift) & 1u) << 2);
         const glm::uvec2 n = gpu.nodes[node];
         kind = L::child_kind(n.x, child);
         node = L::internal_child(n.x, n.y, child);
     }
-    return GpuLeaf{kind, level, q >> (L::MAX_LEVEL - level)};
+    return GpuLeaf{kind, level, q >> (L::MAX_LEVEL - level), parent};
 }
 
 std::uint32_t gpu_corner_slot(const GpuLayout& gpu, glm::uvec3 p) {
@@ -434,15 +536,12 @@ std::uint32_t gpu_corner_slot(const GpuLayout& gpu, glm::uvec3 p) {
     return L::reduce_range(L::corner_hash(p.x, p.y, p.z, seed + 1u), gpu.header.hash.y);
 }
 
-void gpu_corner_values(const GpuLayout& gpu, std::uint32_t s, float* v) {
-    const Mode mode = Mode(gpu.header.tree.w);
-    const Gradients gradients = Gradients(gpu.header.hash.z);
+void decode_slot(Mode mode, Gradients gradients, const std::uint32_t* w, float* v) {
     auto half = [](std::uint32_t word, int which) { return glm::unpackHalf1x16(std::uint16_t(word >> (16 * which))); };
     if (mode == Mode::trilinear) {
-        v[0] = half(gpu.corners[s / 2], int(s & 1u));
+        v[0] = half(w[0], 0);
         return;
     }
-    const std::uint32_t* w = &gpu.corners[std::size_t(s) * words_per_slot_x2(mode, gradients) / 2];
     if (gradients == Gradients::fp16) {
         v[0] = half(w[0], 0), v[1] = half(w[0], 1), v[2] = half(w[1], 0), v[3] = half(w[1], 1);
         w += 2;
@@ -453,6 +552,17 @@ void gpu_corner_values(const GpuLayout& gpu, std::uint32_t s, float* v) {
         w += 1;
     }
     if (mode == Mode::tricubic) v[4] = half(w[0], 0), v[5] = half(w[0], 1), v[6] = half(w[1], 0), v[7] = half(w[1], 1);
+}
+
+void gpu_corner_values(const GpuLayout& gpu, std::uint32_t s, float* v) {
+    const Mode mode = Mode(gpu.header.tree.w);
+    const Gradients gradients = Gradients(gpu.header.hash.z);
+    if (mode == Mode::trilinear) {
+        const std::uint32_t word = gpu.corners[s / 2] >> (16 * (s & 1u));
+        decode_slot(mode, gradients, &word, v);
+        return;
+    }
+    decode_slot(mode, gradients, &gpu.corners[std::size_t(s) * words_per_slot_x2(mode, gradients) / 2], v);
 }
 
 }  // namespace vkadf

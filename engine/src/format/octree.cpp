@@ -28,6 +28,13 @@ GpuFootprint gpu_footprint(const Adf& adf) {
 
 std::size_t gpu_bytes(const Adf& adf) { return gpu_footprint(adf).bytes(); }
 
+std::size_t corner_image_bytes(const Adf& adf) {
+    std::size_t internal = 0;
+    for (std::uint32_t word : adf.nodes) internal += L::file_node_type(word) == L::FILE_NODE_INTERNAL;
+    return std::max<std::size_t>(internal, 1) * L::BRICK_SIDE * L::BRICK_SIDE * L::BRICK_SIDE *
+           L::brick_corner_halves(std::uint32_t(adf.mode), std::uint32_t(adf.gradients)) * 2;
+}
+
 void root_cube(glm::vec3 bbox_min, glm::vec3 bbox_max, glm::dvec3& root_min, double& root_size) {
     const glm::dvec3 lo(bbox_min), hi(bbox_max);
     const glm::dvec3 extent = hi - lo;

@@ -24,7 +24,8 @@ Result<ComputePipeline> create_compute_pipeline(Context& context, const std::vec
 
     std::vector<VkDescriptorSetLayoutBinding> layout_bindings;
     for (std::uint32_t i = 0; i < bindings.size(); ++i)
-        layout_bindings.push_back({i, bindings[i], 1, VK_SHADER_STAGE_COMPUTE_BIT, nullptr});
+        if (bindings[i] != VK_DESCRIPTOR_TYPE_MAX_ENUM)
+            layout_bindings.push_back({i, bindings[i], 1, VK_SHADER_STAGE_COMPUTE_BIT, nullptr});
     VkDescriptorSetLayoutCreateInfo set_info{};
     set_info.sType = VK_STRUCTURE_TYPE_DESCRIPTOR_SET_LAYOUT_CREATE_INFO;
     set_info.bindingCount = std::uint32_t(layout_bindings.size());
@@ -68,15 +69,17 @@ Result<void> ensure_variant(Context& context, ComputePipeline& p, std::uint32_t 
     VkPipeline& made = p.pipelines[module * layout::PIPELINE_VARIANTS + variant];
     if (made) return success();
     // A bool specialization constant is a 32-bit VkBool32.
-    const std::uint32_t constants[5] = {variant % layout::MODE_COUNT, (variant / layout::MODE_COUNT) % 2,
-                                        (variant / (2 * layout::MODE_COUNT)) % 2, variant / (4 * layout::MODE_COUNT),
-                                        context.internals().exact_halves ? 1u : 0u};
-    const VkSpecializationMapEntry entries[5] = {{layout::SPEC_MODE, 0, sizeof(std::uint32_t)},
-                                                 {layout::SPEC_GRADIENTS, 4, sizeof(std::uint32_t)},
-                                                 {layout::SPEC_EFFECTS, 8, sizeof(std::uint32_t)},
-                                                 {layout::SPEC_MISSES_ONLY, 12, sizeof(std::uint32_t)},
-                                                 {layout::SPEC_EXACT_HALVES, 16, sizeof(std::uint32_t)}};
-    VkSpecializationInfo spec{5, entries, sizeof(constants), constants};
+    const std::uint32_t constants[6] = {variant % layout::MODE_COUNT,
+                                        (variant / layout::MODE_COUNT) % 2,
+                                        (variant / (2 * layout::MODE_COUNT)) % 2,
+                                        (variant / (4 * layout::MODE_COUNT)) % 2,
+                                        context.internals().exact_halves ? 1u : 0u,
+                                        variant / (8 * layout::MODE_COUNT)};
+    const VkSpecializationMapEntry entries[6] = {
+        {layout::SPEC_MODE, 0, sizeof(std::uint32_t)},          {layout::SPEC_GRADIENTS, 4, sizeof(std::uint32_t)},
+        {layout::SPEC_EFFECTS, 8, sizeof(std::uint32_t)},       {layout::SPEC_MISSES_ONLY, 12, sizeof(std::uint32_t)},
+        {layout::SPEC_EXACT_HALVES, 16, sizeof(std::uint32_t)}, {layout::SPEC_CORNERS, 20, sizeof(std::uint32_t)}};
+    VkSpecializationInfo spec{6, entries, sizeof(constants), constants};
     VkComputePipelineCreateInfo info{};
     info.sType = VK_STRUCTURE_TYPE_COMPUTE_PIPELINE_CREATE_INFO;
     info.stage.sType = VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO;

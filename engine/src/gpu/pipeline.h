@@ -1,6 +1,6 @@
 // Compute pipelines from the SPIR-V compiled at build time, specialised by reconstruction mode
-// gradient format and tracer pass (layout.h: SPEC_MODE, SPEC_GRADIENTS, SPEC_EFFECTS,
-// SPEC_MISSES_ONLY).
+// gradient format, tracer pass and corner path (layout.h: SPEC_MODE, SPEC_GRADIENTS, SPEC_EFFECTS,
+// SPEC_MISSES_ONLY, SPEC_CORNERS).
 #pragma once
 
 #include <cstddef>
@@ -36,13 +36,14 @@ struct ComputePipeline {
 // The pipeline an uploaded ADF is traced or probed with; effects: shadows or occlusion on;
 // misses_only: the tracer's variant that writes misses without tracing (layout.h).
 inline std::uint32_t pipeline_variant(const GpuAdf& adf, bool effects = false, bool misses_only = false) {
-    return std::uint32_t(adf.mode) + layout::MODE_COUNT * (std::uint32_t(adf.gradients) + 2u * (effects ? 1u : 0u) +
-                                                           4u * (misses_only ? 1u : 0u));
+    return std::uint32_t(adf.mode) +
+           layout::MODE_COUNT * (std::uint32_t(adf.gradients) + 2u * (effects ? 1u : 0u) +
+                                 4u * (misses_only ? 1u : 0u) + 8u * std::uint32_t(adf.corner_path));
 }
 
 // The layouts and shader modules of one shader; its pipelines are made by ensure_variant, for
 // the variants in use only (llvmpipe compiles each for a while and keeps the code). `bindings`
-// are the descriptor types of bindings 0..N-1.
+// are the descriptor types of bindings 0..N-1; VK_DESCRIPTOR_TYPE_MAX_ENUM leaves a number unused.
 Result<ComputePipeline> create_compute_pipeline(Context& context, const std::vector<SpirvModule>& modules,
                                                 const std::vector<VkDescriptorType>& bindings,
                                                 std::uint32_t push_constant_bytes);

@@ -16,9 +16,12 @@ namespace L = layout;
 Result<ProbeResults> probe_field(Context& context, const GpuAdf& adf, const std::vector<glm::vec3>& points) {
     if (points.empty()) return ProbeResults{};
     VkDevice device = context.device();
-    std::vector<VkDescriptorType> types(6, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER);
+    std::vector<VkDescriptorType> types(L::BINDING_CORNER_IMAGE + 1, VK_DESCRIPTOR_TYPE_MAX_ENUM);
+    types[L::BINDING_PROBE_POINTS] = types[L::BINDING_PROBE_RESULTS] = types[L::BINDING_PROBE_CELLS] =
+        VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
     types[L::BINDING_NODES] = types[L::BINDING_BUCKETS] = types[L::BINDING_CORNERS] =
         VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER;
+    types[L::BINDING_CORNER_IMAGE] = VK_DESCRIPTOR_TYPE_SAMPLED_IMAGE;
     auto pipeline =
         create_compute_pipeline(context, {{probe_comp_spirv, sizeof(probe_comp_spirv)}}, types, sizeof(L::ProbeParams));
     if (!pipeline) return pipeline.error();
@@ -55,11 +58,12 @@ Result<ProbeResults> probe_field(Context& context, const GpuAdf& adf, const std:
     for (std::size_t i = 0; i < points.size(); ++i) dst[i] = glm::vec4(points[i], 1.0f);
 
     VkDescriptorPoolSize sizes[] = {{VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 3},
-                                    {VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, 3}};
+                                    {VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, 3},
+                                    {VK_DESCRIPTOR_TYPE_SAMPLED_IMAGE, 1}};
     VkDescriptorPoolCreateInfo pool_info{};
     pool_info.sType = VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO;
     pool_info.maxSets = 1;
-    pool_info.poolSizeCount = 2;
+    pool_info.poolSizeCount = 3;
     pool_info.pPoolSizes = sizes;
     if (Result<void> st =
             vk_check(vkCreateDescriptorPool(device, &pool_info, context.allocator(), &pool), "probe pool");
@@ -80,7 +84,15 @@ Result<ProbeResults> probe_field(Context& context, const GpuAdf& adf, const std:
                                          {nodes.buffer.buffer, 0, VK_WHOLE_SIZE}};
     const std::uint32_t buffer_bindings[3] = {L::BINDING_PROBE_POINTS, L::BINDING_PROBE_RESULTS,
                                               L::BINDING_PROBE_CELLS};
-    VkWriteDescriptorSet writes[6] = {};
+    const VkDescriptorImageInfo corner_image{VK_NULL_HANDLE, adf.corner_image.view,
+                                             VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL};
+    VkWriteDescriptorSet writes[7] = {};
+    writes[6].sType = VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET;
+    writes[6].dstSet = set;
+    writes[6].descriptorCount = 1;
+    writes[6].dstBinding = L::BINDING_CORNER_IMAGE;
+    writes[6].descriptorType = VK_DESCRIPTOR_TYPE_SAMPLED_IMAGE;
+    writes[6].pImageInfo = &corner_image;
     for (int i = 0; i < 6; ++i) {
         writes[i].sType = VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET;
         writes[i].dstSet = set;
@@ -95,7 +107,7 @@ Result<ProbeResults> probe_field(Context& context, const GpuAdf& adf, const std:
             writes[i].pBufferInfo = &buffers[i - 3];
         }
     }
-    vkUpdateDescriptorSets(device, 6, writes, 0, nullptr);
+    vkUpdateDescriptorSets(device, 7, writes, 0, nullptr);
 
     L::ProbeParams params{};
     params.root = glm::vec4(glm::vec3(adf.adfs[0].root_min), float(adf.adfs[0].root_size));

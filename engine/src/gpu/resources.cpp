@@ -431,15 +431,18 @@ Result<void> upload_image_3d(Context& context, GpuImage& image, const void* texe
     if (!staging) return staging.error();
     std::memcpy(staging->mapped, texels, size);
     const VkBuffer src = staging->buffer.buffer;
-    auto done = submit_and_wait(context, [&](VkCommandBuffer cmd) {
-        image_barrier(cmd, image.image, kImageUndefined, kImageTransferDst);
-        const VkBufferImageCopy region = whole_image(image);
-        vkCmdCopyBufferToImage(cmd, src, image.image, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, 1, &region);
-        image_barrier(cmd, image.image, kImageTransferDst, kImageComputeSampled);
-    });
+    auto done = submit_and_wait(context, [&](VkCommandBuffer cmd) { record_image_upload(cmd, image, src, 0); });
     destroy_host_buffer(context, *staging);
     if (!done) return Error{"uploading an image: " + done.message()};
     return success();
+}
+
+void record_image_upload(VkCommandBuffer cmd, const GpuImage& image, VkBuffer src, VkDeviceSize offset) {
+    image_barrier(cmd, image.image, kImageUndefined, kImageTransferDst);
+    VkBufferImageCopy region = whole_image(image);
+    region.bufferOffset = offset;
+    vkCmdCopyBufferToImage(cmd, src, image.image, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, 1, &region);
+    image_barrier(cmd, image.image, kImageTransferDst, kImageComputeSampled);
 }
 
 void record_image_copy(VkCommandBuffer cmd, const GpuImage& image, VkBuffer dst, VkDeviceSize offset) {

@@ -114,6 +114,11 @@ inline constexpr ImageUse kImageComputeStorageWrite{VK_IMAGE_LAYOUT_GENERAL, VK_
 // SHADER_READ_ONLY_OPTIMAL and visible to compute-shader reads of later submissions.
 Result<void> upload_image_3d(Context& context, GpuImage& image, const void* texels, VkDeviceSize size);
 
+// Records the same upload from `src` at `offset` (tightly packed texels) into cmd, with the
+// barriers: from UNDEFINED to TRANSFER_DST, then to SHADER_READ_ONLY_OPTIMAL, visible to
+// compute-shader reads later in the queue.
+void record_image_upload(VkCommandBuffer cmd, const GpuImage& image, VkBuffer src, VkDeviceSize offset);
+
 // Copies a whole image (2D or 3D) to `out`, tightly packed as upload_image_3d takes it. The
 // image needs TRANSFER_SRC usage and must be in `current` (not UNDEFINED); it is back in
 // `current` afterwards. Earlier GPU writes on the queue are waited for.

@@ -143,21 +143,24 @@ bool needs_effects(const TraceOptions& options) {
 }
 
 TraceKind trace_kind(const GpuAdf& adf, VkFormat colour_format, bool effects) {
-    return TraceKind{adf.mode, adf.gradients, colour_format, effects};
+    return TraceKind{adf.mode, adf.gradients, colour_format, effects, adf.corner_path};
 }
 
 namespace {
 
 // The descriptor set of a trace binding, by binding number (shaders/layout.h).
-constexpr VkDescriptorType kTexel = VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, kImage = VK_DESCRIPTOR_TYPE_STORAGE_IMAGE;
-constexpr VkDescriptorType kTraceBindings[] = {kTexel, kTexel, kTexel, kImage, kImage, kImage,
-                                               kImage, kImage, kTexel, kTexel, kTexel, kImage};
-constexpr std::uint32_t kTraceImages = 6, kTraceTexelBuffers = 6;
+constexpr VkDescriptorType kTexel = VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, kImage = VK_DESCRIPTOR_TYPE_STORAGE_IMAGE,
+                           kSampled = VK_DESCRIPTOR_TYPE_SAMPLED_IMAGE;
+constexpr VkDescriptorType kTraceBindings[] = {kTexel, kTexel, kTexel, kImage, kImage, kImage,  kImage,
+                                               kImage, kTexel, kTexel, kTexel, kImage, kSampled};
+constexpr std::uint32_t kTraceImages = 6, kTraceTexelBuffers = 6, kTraceSampledImages = 1;
 
 }  // namespace
 
 std::vector<VkDescriptorPoolSize> trace_descriptor_pool_sizes(std::uint32_t bindings) {
-    return {{kTexel, kTraceTexelBuffers * bindings}, {kImage, kTraceImages * bindings}};
+    return {{kTexel, kTraceTexelBuffers * bindings},
+            {kImage, kTraceImages * bindings},
+            {kSampled, kTraceSampledImages * bindings}};
 }
 
 Tracer::Tracer(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
@@ -170,10 +173,10 @@ Result<std::unique_ptr<Tracer>> Tracer::create(Context& context, const TracerCre
     const VkPhysicalDeviceLimits& limits = context.properties().limits;
     // Uniform texel buffers count as sampled images (the spec's minimum is 16, storage images 4).
     if (limits.maxPerStageDescriptorStorageImages < kTraceImages ||
-        limits.maxPerStageDescriptorSampledImages < kTraceTexelBuffers)
+        limits.maxPerStageDescriptorSampledImages < kTraceTexelBuffers + kTraceSampledImages)
         return Error{"the tracer needs " + std::to_string(kTraceImages) + " storage images and " +
-                         std::to_string(kTraceTexelBuffers) + " texel buffers per shader stage; " +
-                         context.device_name() + " allows " +
+                         std::to_string(kTraceTexelBuffers + kTraceSampledImages) +
+                         " texel buffers and sampled images per shader stage; " + context.device_name() + " allows " +
                          std::to_string(limits.maxPerStageDescriptorStorageImages) + " and " +
                          std::to_string(limits.maxPerStageDescriptorSampledImages) +
                          " (maxPerStageDescriptorStorageImages, maxPerStageDescriptorSampledImages): pick another "
@@ -223,14 +226,17 @@ std::uint32_t kind_variant(const TraceKind& kind, bool misses_only) {
     GpuAdf adf;
     adf.mode = kind.mode;
     adf.gradients = kind.gradients;
+    adf.corner_path = kind.corners;
     return pipeline_variant(adf, kind.effects && !misses_only, misses_only);
 }
 
 }  // namespace
 
 Result<void> Tracer::prepare(const TraceKind& kind) {
-    if (!is_known_mode(std::uint32_t(kind.mode)) || std::uint32_t(kind.gradients) > 1)
-        return Error{"TraceKind: unknown reconstruction mode or gradient format", ErrorKind::invalid_argument};
+    if (!is_known_mode(std::uint32_t(kind.mode)) || std::uint32_t(kind.gradients) > 1 ||
+        std::uint32_t(kind.corners) > 1)
+        return Error{"TraceKind: unknown reconstruction mode, gradient format or corner path",
+                     ErrorKind::invalid_argument};
     auto module = colour_module(*impl_->context, kind.colour_format);
     if (!module) return module.error();
     for (bool misses_only : {false, true})
@@ -242,7 +248,9 @@ Result<void> Tracer::prepare(const TraceKind& kind) {
 
 bool Tracer::prepared(const TraceKind& kind) const {
     auto module = colour_module(*impl_->context, kind.colour_format);
-    if (!module || !is_known_mode(std::uint32_t(kind.mode)) || std::uint32_t(kind.gradients) > 1) return false;
+    if (!module || !is_known_mode(std::uint32_t(kind.mode)) || std::uint32_t(kind.gradients) > 1 ||
+        std::uint32_t(kind.corners) > 1)
+        return false;
     return impl_->pipeline.pipeline(*module, kind_variant(kind, false)) &&
            impl_->pipeline.pipeline(*module, kind_variant(kind, true));
 }
@@ -253,7 +261,7 @@ std::uint32_t Tracer::live_bindings() const { return std::uint32_t(impl_->live.s
 
 Result<TraceBinding> Tracer::bind(const GpuAdf& adf, const TraceTargets& targets, std::uint32_t max_instances) {
     Context& context = *impl_->context;
-    if (!adf.nodes.view || !adf.buckets.view || !adf.corners.view || adf.adfs.empty())
+    if (!adf.nodes.view || !adf.buckets.view || !adf.corners.view || !adf.corner_image.view || adf.adfs.empty())
         return Error{"cannot bind an ADF that is not uploaded", ErrorKind::invalid_argument};
     if (!targets.colour.view) return Error{"the colour target needs an image view", ErrorKind::invalid_argument};
     if (targets.width == 0 || targets.height == 0 || targets.width > kMaxImageSide || targets.height > kMaxImageSide)
@@ -392,7 +400,7 @@ Result<TraceBinding> Tracer::bind(const GpuAdf& adf, const TraceTargets& targets
         {L::BINDING_INSTANCES, binding.instances.view},
         {L::BINDING_BVH, binding.bvh.view}};
     VkDescriptorImageInfo image_infos[kTraceImages];
-    VkWriteDescriptorSet writes[kTraceImages + kTraceTexelBuffers] = {};
+    VkWriteDescriptorSet writes[kTraceImages + kTraceTexelBuffers + kTraceSampledImages] = {};
     std::uint32_t n = 0;
     for (std::uint32_t i = 0; i < kTraceImages; ++i, ++n) {
         image_infos[i] = {VK_NULL_HANDLE, images[i].second, VK_IMAGE_LAYOUT_GENERAL};
@@ -405,6 +413,11 @@ Result<TraceBinding> Tracer::bind(const GpuAdf& adf, const TraceTargets& targets
         writes[n].dstBinding = buffers[i].first;
         writes[n].pTexelBufferView = &buffers[i].second;
     }
+    const VkDescriptorImageInfo corner_image{VK_NULL_HANDLE, adf.corner_image.view,
+                                             VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL};
+    writes[n].descriptorType = kSampled;
+    writes[n].dstBinding = L::BINDING_CORNER_IMAGE;
+    writes[n++].pImageInfo = &corner_image;
     for (VkWriteDescriptorSet& w : writes) {
         w.sType = VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET;
         w.dstSet = binding.set;
@@ -496,7 +509,7 @@ Result<void> Tracer::record(VkCommandBuffer cmd, const TraceBinding& binding, co
                             const TraceCamera& camera, const TraceOptions& options,
                             std::span<const TraceInstance> instances) const {
     if (!binding.set) return Error{"the trace binding is empty", ErrorKind::invalid_argument};
-    if (binding.kind.mode != adf.mode || binding.upload_id != adf.upload_id)
+    if (binding.kind.mode != adf.mode || binding.kind.corners != adf.corner_path || binding.upload_id != adf.upload_id)
         return Error{"the trace binding was made for another ADF (bind again after every upload)",
                      ErrorKind::invalid_argument};
     if (Result<void> s = validate(options); !s) return s;
