@@ -36,10 +36,9 @@ struct Variant {
     Mode mode;
     Gradients gradients;
 };
-constexpr Variant kVariants[] = {{Mode::trilinear, Gradients::oct16},       {Mode::pseudo_tricubic, Gradients::oct16},
-                                 {Mode::tricubic, Gradients::oct16},        {Mode::trilinear_normals, Gradients::oct16},
-                                 {Mode::pseudo_tricubic, Gradients::fp16},  {Mode::tricubic, Gradients::fp16}};
-
+constexpr Variant kVariants[] = {{Mode::trilinear, Gradients::oct16},      {Mode::pseudo_tricubic, Gradients::oct16},
+                                 {Mode::tricubic, Gradients::oct16},       {Mode::trilinear_normals, Gradients::oct16},
+                                 {Mode::pseudo_tricubic, Gradients::fp16}, {Mode::tricubic, Gradients::fp16}};
 
 // Depth agreement of two frames: pixels where exactly one hits, and the largest |t - t'| over the
 // diagonal where both do.
@@ -172,7 +171,8 @@ TEST(CornerImage, ProbeEqualsTheReference) {
             const glm::vec3 local = (points[i] - glm::vec3(adf.root_min)) / float(adf.root_size);
             const LeafLookup cell = find_leaf(adf, local);
             // Points on a face may go either way in float: only points well inside are held.
-            if (glm::any(glm::lessThan(cell.uvw, glm::vec3(0.02f))) || glm::any(glm::greaterThan(cell.uvw, glm::vec3(0.98f))))
+            if (glm::any(glm::lessThan(cell.uvw, glm::vec3(0.02f))) ||
+                glm::any(glm::greaterThan(cell.uvw, glm::vec3(0.98f))))
                 continue;
             other_leaf += glm::uvec4(std::uint32_t(cell.level), cell.cell) != probed[1].leaf_cells[i];
             glm::vec3 g;
@@ -247,14 +247,14 @@ TEST(CornerImage, SceneOfTwoAdfsReadsItsOwnBricks) {
 // out, never an image larger than the limit.
 TEST(CornerImage, BricksPastTheImageLimitAreRefused) {
     for (std::uint64_t bricks : {1ull, 7ull, 1000ull, 123457ull, 5000000ull}) {
-            auto shape = brick_image_shape(bricks, 2048);
-            ASSERT_TRUE(shape.ok()) << shape.message();
-            const glm::uvec3 e = shape->extent;
-            EXPECT_LE(std::max({e.x, e.y, e.z}), 2048u);
-            const std::uint64_t per_slice = std::uint64_t(1) << (shape->row_shift_x + shape->row_shift_y);
-            EXPECT_GE(per_slice * (e.z / layout::BRICK_SIDE), bricks);
-            EXPECT_EQ(e.x, layout::BRICK_SIDE << shape->row_shift_x);
-        }
+        auto shape = brick_image_shape(bricks, 2048);
+        ASSERT_TRUE(shape.ok()) << shape.message();
+        const glm::uvec3 e = shape->extent;
+        EXPECT_LE(std::max({e.x, e.y, e.z}), 2048u);
+        const std::uint64_t per_slice = std::uint64_t(1) << (shape->row_shift_x + shape->row_shift_y);
+        EXPECT_GE(per_slice * (e.z / layout::BRICK_SIDE), bricks);
+        EXPECT_EQ(e.x, layout::BRICK_SIDE << shape->row_shift_x);
+    }
     auto refused = brick_image_shape(1ull << 32, 2048);
     ASSERT_FALSE(refused.ok());
     EXPECT_EQ(refused.error().kind, ErrorKind::limit);

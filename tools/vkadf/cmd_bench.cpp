@@ -323,10 +323,9 @@ int run_bench(const BenchOptions& o) {
     }
     std::printf("(%dx%d on %s; times in ms from GPU timestamps, %d frames after %d warm-up per view, %d per submit)\n",
                 size.x, size.y, ctx.device_name().c_str(), o.frames, o.warmup, o.batch);
-    std::printf("corners: ");
+    std::printf("corner bytes as uploaded: ");
     for (std::size_t k = 0; k < inputs.size(); ++k)
-        std::printf("%s%s %s %.3f MiB", k ? ", " : "", inputs[k].label.c_str(), to_string(uploaded[k].first),
-                    double(uploaded[k].second) / (1 << 20));
+        std::printf("%s%s %.3f MiB", k ? ", " : "", inputs[k].label.c_str(), double(uploaded[k].second) / (1 << 20));
     std::printf(" (the device's choice: %s)\n", to_string(device_corners));
     if (!o.json.empty()) {
         Json out{{"device", ctx.device_name()}, {"device_corners", to_string(device_corners)}, {"modes", results}};

@@ -488,18 +488,29 @@ Result<BrickImageShape> brick_image_shape(std::uint64_t bricks, std::uint32_t ma
     const std::uint64_t texels_x = L::BRICK_SIDE;
     const std::uint64_t most_x = max_side / texels_x, most_yz = max_side / L::BRICK_SIDE;
     auto floor_log2 = [](std::uint64_t v) { return v ? std::uint32_t(63 - std::countl_zero(v)) : 0u; };
-    auto ceil_log2 = [](std::uint64_t v) { return v > 1 ? std::uint32_t(64 - std::countl_zero(v - 1)) : 0u; };
     bricks = std::max<std::uint64_t>(bricks, 1);
     if (most_x == 0 || most_yz == 0)
         return Error{"a 3D image side of " + std::to_string(max_side) + " texels holds no corner brick",
                      ErrorKind::limit};
-    // About a cube of bricks, its rows powers of two so that the shader finds a brick by shifts.
+    // About a cube of bricks, its rows powers of two so that the shader finds a brick by shifts:
+    // rows no longer than the cube's side, so that the last slice wastes little, longer only
+    // where the depth would pass the limit.
     const std::uint64_t side = std::uint64_t(std::ceil(std::cbrt(double(bricks))));
     BrickImageShape shape;
-    shape.row_shift_x = std::min(ceil_log2(side), floor_log2(most_x));
-    shape.row_shift_y = std::min(ceil_log2(side), floor_log2(most_yz));
+    shape.row_shift_x = std::min(floor_log2(side), floor_log2(most_x));
+    shape.row_shift_y = std::min(floor_log2(side), floor_log2(most_yz));
+    auto depth = [&] {
+        const std::uint64_t per_slice = std::uint64_t(1) << (shape.row_shift_x + shape.row_shift_y);
+        return (bricks + per_slice - 1) / per_slice;
+    };
+    while (depth() > most_yz && (shape.row_shift_x < floor_log2(most_x) || shape.row_shift_y < floor_log2(most_yz))) {
+        if (shape.row_shift_x <= shape.row_shift_y && shape.row_shift_x < floor_log2(most_x))
+            ++shape.row_shift_x;
+        else
+            ++shape.row_shift_y;
+    }
     const std::uint64_t per_slice = std::uint64_t(1) << (shape.row_shift_x + shape.row_shift_y);
-    const std::uint64_t deep = (bricks + per_slice - 1) / per_slice;
+    const std::uint64_t deep = depth();
     if (deep > most_yz)
         return Error{"its " + std::to_string(bricks) + " corner bricks need a 3D image " +
                          std::to_string(deep * L::BRICK_SIDE) + " texels deep (" + std::to_string(per_slice) +
