@@ -267,6 +267,13 @@ TEST(CornerImage, BricksPastTheImageLimitAreRefused) {
     auto image = encode_gpu_layout(adf, CornerPath::image);
     ASSERT_TRUE(image);
     EXPECT_FALSE(brick_image_shape(image->brick_count, 30).ok());
+    // A layout whose bricks do not match its nodes is refused before upload.
+    GpuLayout short_bricks = image.value();
+    short_bricks.bricks.pop_back();
+    EXPECT_FALSE(validate(short_bricks).ok());
+    GpuLayout few_bricks = image.value();
+    --few_bricks.brick_count;
+    EXPECT_FALSE(validate(few_bricks).ok());
     auto context = test::validated_context();
     ASSERT_TRUE(context);
     const std::uint32_t limit = context->properties().limits.maxImageDimension3D;
