@@ -127,7 +127,7 @@ struct GpuImage {
 // positions in a texel buffer (hash: the smallest, and the fastest on CPU devices, whose texel
 // gathers pay for every fetch alike), or bricks of the corners of each internal node's children in
 // a 3D image (image: 8 independent fetches from one small block per cell, which GPU texture
-// caches serve well; about 5x the hash's bytes for pseudo-tricubic oct16).
+// caches serve well; about 2x the hash's corner bytes, 3x for tricubic: docs/benchmarks.md).
 enum class CornerPath : std::uint32_t { hash = 0, image = 1 };
 const char* to_string(CornerPath path);
 // "hash" or "image"; an error naming both otherwise.
