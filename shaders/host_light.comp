@@ -1,5 +1,6 @@
 #version 450
 #extension GL_GOOGLE_include_directive : require
+#extension GL_EXT_samplerless_texture_functions : require
 // The host-geometry pass: soft shadows and ambient occlusion that the ADF instances cast on the
 // host's own raster geometry. One invocation per pixel of the host's depth buffer: the depth is
 // turned back into a world point with the host's inverse view-projection, its normal is read

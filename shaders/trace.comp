@@ -1,5 +1,6 @@
 #version 450
 #extension GL_GOOGLE_include_directive : require
+#extension GL_EXT_samplerless_texture_functions : require
 // Sphere tracing of ADF instances: one invocation per pixel. Rays follow docs/conventions.md. The
 // world ray walks a BVH of the instances' bounds (layout.h, "Scenes"); in each instance it
 // enters it is traced in that ADF's root units, and the nearest hit is kept. The walk in an
@@ -12,7 +13,7 @@
 
 layout(constant_id = 2) const bool EFFECTS = false;       // SPEC_EFFECTS
 layout(constant_id = 3) const bool MISSES_ONLY = false;   // SPEC_MISSES_ONLY: no tracing at all
-layout(constant_id = 5) const bool FRAME_FROM_BUFFER = false;  // SPEC_FRAME_FROM_BUFFER: replayable frames
+layout(constant_id = 6) const bool FRAME_FROM_BUFFER = false;  // SPEC_FRAME_FROM_BUFFER: replayable frames
 
 // The frame's camera and counts: pushed with each dispatch, or, for a command buffer recorded
 // once and replayed, read from the binding's frame buffer that the host rewrites between frames.

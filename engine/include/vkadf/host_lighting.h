@@ -87,13 +87,13 @@ std::vector<VkDescriptorPoolSize> host_lighting_descriptor_pool_sizes(std::uint3
 
 class HostLighting {
 public:
-    // Compiles the pipelines of every reconstruction mode and gradient format up front;
     // max_bindings: the most bindings alive at once (its own descriptor pool's size).
     static Result<std::unique_ptr<HostLighting>> create(Context& context, std::uint32_t max_bindings = 8);
     ~HostLighting();
     HostLighting(const HostLighting&) = delete;
     HostLighting& operator=(const HostLighting&) = delete;
 
+    // Compiles the pipeline of the ADF's kind (mode, gradient format, corner path) if not yet made.
     Result<HostLightingBinding> bind(const GpuAdf& adf, const HostLightingTargets& targets,
                                      std::uint32_t max_instances = 1);
     void unbind(HostLightingBinding& binding);

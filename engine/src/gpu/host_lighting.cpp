@@ -23,19 +23,20 @@ namespace {
 // images, then the frame's instance records and BVH at the tracer's numbers.
 constexpr VkDescriptorType kTexel = VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER,
                            kSampled = VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER,
-                           kStorage = VK_DESCRIPTOR_TYPE_STORAGE_IMAGE;
-constexpr VkDescriptorType kBindings[] = {kTexel,         kTexel,         kTexel,         kSampled, kSampled, kStorage,
-                                          kUnusedBinding, kUnusedBinding, kUnusedBinding, kTexel,   kTexel};
+                           kStorage = VK_DESCRIPTOR_TYPE_STORAGE_IMAGE, kCornerImage = VK_DESCRIPTOR_TYPE_SAMPLED_IMAGE;
+constexpr VkDescriptorType kBindings[] = {kTexel,   kTexel,         kTexel,         kSampled,       kSampled,
+                                          kStorage, kUnusedBinding, kUnusedBinding, kUnusedBinding, kTexel,
+                                          kTexel,   kUnusedBinding, kCornerImage};
 static_assert(kSoftShadowSharpness == L::SOFT_SHADOW_SHARPNESS);
 static_assert(L::BINDING_HOST_DEPTH == 3 && L::BINDING_HOST_NORMAL == 4 && L::BINDING_HOST_LIGHT == 5 &&
-              L::BINDING_INSTANCES == 9 && L::BINDING_BVH == 10);
+              L::BINDING_INSTANCES == 9 && L::BINDING_BVH == 10 && L::BINDING_CORNER_IMAGE == 12);
 
 bool finite(const glm::vec3& v) { return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z); }
 
 }  // namespace
 
 std::vector<VkDescriptorPoolSize> host_lighting_descriptor_pool_sizes(std::uint32_t bindings) {
-    return {{kTexel, 5 * bindings}, {kSampled, 2 * bindings}, {kStorage, bindings}};
+    return {{kTexel, 5 * bindings}, {kSampled, 2 * bindings}, {kStorage, bindings}, {kCornerImage, bindings}};
 }
 
 Result<void> validate(const HostLightingOptions& o) {
@@ -88,15 +89,6 @@ Result<std::unique_ptr<HostLighting>> HostLighting::create(Context& context, std
                                             sizeof(L::HostLightParams));
     if (!pipeline) return Error{"cannot create the host-lighting pass: " + pipeline.message(), pipeline.error().kind};
     impl->pipeline = *pipeline;
-    // Every mode and gradient format, so that record() never compiles.
-    for (std::uint32_t mode = 0; mode < L::MODE_COUNT; ++mode)
-        for (std::uint32_t gradients = 0; gradients < 2; ++gradients) {
-            GpuAdf kind;
-            kind.mode = Mode(mode);
-            kind.gradients = Gradients(gradients);
-            if (Result<void> s = ensure_variant(context, impl->pipeline, 0, pipeline_variant(kind)); !s)
-                return Error{"cannot create the host-lighting pipeline: " + s.message(), s.error().kind};
-        }
 
     VkSamplerCreateInfo sampler{};
     sampler.sType = VK_STRUCTURE_TYPE_SAMPLER_CREATE_INFO;
@@ -146,6 +138,11 @@ Result<HostLightingBinding> HostLighting::bind(const GpuAdf& adf, const HostLigh
                          " host-lighting bindings are in use: unbind one, or create the pass with more",
                      ErrorKind::limit};
 
+    // The pipeline of the ADF's kind (mode, gradients, corner path), here, so that record() never
+    // compiles.
+    if (Result<void> s = ensure_variant(context, impl_->pipeline, 0, pipeline_variant(adf)); !s)
+        return Error{"cannot create the host-lighting pipeline: " + s.message(), s.error().kind};
+
     HostLightingBinding b;
     b.width = targets.width;
     b.height = targets.height;
@@ -194,9 +191,11 @@ Result<HostLightingBinding> HostLighting::bind(const GpuAdf& adf, const HostLigh
         !s)
         return fail(s.error());
 
-    const VkDescriptorImageInfo images[3] = {{impl_->sampler, targets.depth, targets.depth_layout},
-                                             {impl_->sampler, normal, normal_layout},
-                                             {VK_NULL_HANDLE, targets.output.view, VK_IMAGE_LAYOUT_GENERAL}};
+    const VkDescriptorImageInfo images[4] = {
+        {impl_->sampler, targets.depth, targets.depth_layout},
+        {impl_->sampler, normal, normal_layout},
+        {VK_NULL_HANDLE, targets.output.view, VK_IMAGE_LAYOUT_GENERAL},
+        {VK_NULL_HANDLE, adf.corner_image.view, VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL}};
     const VkBufferView buffers[5] = {adf.nodes.view, adf.buckets.view, adf.corners.view, b.instances.view, b.bvh.view};
     const std::uint32_t buffer_bindings[5] = {L::BINDING_NODES, L::BINDING_BUCKETS, L::BINDING_CORNERS,
                                               L::BINDING_INSTANCES, L::BINDING_BVH};
@@ -211,10 +210,11 @@ Result<HostLightingBinding> HostLighting::bind(const GpuAdf& adf, const HostLigh
         w.descriptorType = type;
         return w;
     };
-    writes.reserve(8);
+    writes.reserve(9);
     write(L::BINDING_HOST_DEPTH, kSampled).pImageInfo = &images[0];
     write(L::BINDING_HOST_NORMAL, kSampled).pImageInfo = &images[1];
     write(L::BINDING_HOST_LIGHT, kStorage).pImageInfo = &images[2];
+    write(L::BINDING_CORNER_IMAGE, kCornerImage).pImageInfo = &images[3];
     for (int i = 0; i < 5; ++i) write(buffer_bindings[i], kTexel).pTexelBufferView = &buffers[i];
     vkUpdateDescriptorSets(context.device(), std::uint32_t(writes.size()), writes.data(), 0, nullptr);
     impl_->live.push_back(b);

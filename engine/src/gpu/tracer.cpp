@@ -151,23 +151,24 @@ bool needs_effects(const TraceOptions& options) {
 }
 
 TraceKind trace_kind(const GpuAdf& adf, VkFormat colour_format, bool effects, bool replayable) {
-    return TraceKind{adf.mode, adf.gradients, colour_format, effects, replayable};
+    return TraceKind{adf.mode, adf.gradients, colour_format, effects, adf.corner_path, replayable};
 }
 
 namespace {
 
 // The descriptor set of a trace binding, by binding number (shaders/layout.h).
 constexpr VkDescriptorType kTexel = VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, kImage = VK_DESCRIPTOR_TYPE_STORAGE_IMAGE,
-                           kUniform = VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER;
-constexpr VkDescriptorType kTraceBindings[] = {kTexel, kTexel, kTexel, kImage, kImage, kImage,  kImage,
-                                               kImage, kTexel, kTexel, kTexel, kImage, kUniform};
-constexpr std::uint32_t kTraceImages = 6, kTraceTexelBuffers = 6, kTraceUniformBuffers = 1;
+                           kSampled = VK_DESCRIPTOR_TYPE_SAMPLED_IMAGE, kUniform = VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER;
+constexpr VkDescriptorType kTraceBindings[] = {kTexel, kTexel, kTexel, kImage, kImage, kImage,   kImage,
+                                               kImage, kTexel, kTexel, kTexel, kImage, kSampled, kUniform};
+constexpr std::uint32_t kTraceImages = 6, kTraceTexelBuffers = 6, kTraceSampledImages = 1, kTraceUniformBuffers = 1;
 
 }  // namespace
 
 std::vector<VkDescriptorPoolSize> trace_descriptor_pool_sizes(std::uint32_t bindings) {
     return {{kTexel, kTraceTexelBuffers * bindings},
             {kImage, kTraceImages * bindings},
+            {kSampled, kTraceSampledImages * bindings},
             {kUniform, kTraceUniformBuffers * bindings}};
 }
 
@@ -181,10 +182,10 @@ Result<std::unique_ptr<Tracer>> Tracer::create(Context& context, const TracerCre
     const VkPhysicalDeviceLimits& limits = context.properties().limits;
     // Uniform texel buffers count as sampled images (the spec's minimum is 16, storage images 4).
     if (limits.maxPerStageDescriptorStorageImages < kTraceImages ||
-        limits.maxPerStageDescriptorSampledImages < kTraceTexelBuffers)
+        limits.maxPerStageDescriptorSampledImages < kTraceTexelBuffers + kTraceSampledImages)
         return Error{"the tracer needs " + std::to_string(kTraceImages) + " storage images and " +
-                         std::to_string(kTraceTexelBuffers) + " texel buffers per shader stage; " +
-                         context.device_name() + " allows " +
+                         std::to_string(kTraceTexelBuffers + kTraceSampledImages) +
+                         " texel buffers and sampled images per shader stage; " + context.device_name() + " allows " +
                          std::to_string(limits.maxPerStageDescriptorStorageImages) + " and " +
                          std::to_string(limits.maxPerStageDescriptorSampledImages) +
                          " (maxPerStageDescriptorStorageImages, maxPerStageDescriptorSampledImages): pick another "
@@ -234,14 +235,17 @@ std::uint32_t kind_variant(const TraceKind& kind, bool misses_only) {
     GpuAdf adf;
     adf.mode = kind.mode;
     adf.gradients = kind.gradients;
+    adf.corner_path = kind.corners;
     return pipeline_variant(adf, kind.effects && !misses_only, misses_only, kind.replayable);
 }
 
 }  // namespace
 
 Result<void> Tracer::prepare(const TraceKind& kind) {
-    if (!is_known_mode(std::uint32_t(kind.mode)) || std::uint32_t(kind.gradients) > 1)
-        return Error{"TraceKind: unknown reconstruction mode or gradient format", ErrorKind::invalid_argument};
+    if (!is_known_mode(std::uint32_t(kind.mode)) || std::uint32_t(kind.gradients) > 1 ||
+        std::uint32_t(kind.corners) > 1)
+        return Error{"TraceKind: unknown reconstruction mode, gradient format or corner path",
+                     ErrorKind::invalid_argument};
     auto module = colour_module(*impl_->context, kind.colour_format);
     if (!module) return module.error();
     for (bool misses_only : {false, true})
@@ -253,7 +257,9 @@ Result<void> Tracer::prepare(const TraceKind& kind) {
 
 bool Tracer::prepared(const TraceKind& kind) const {
     auto module = colour_module(*impl_->context, kind.colour_format);
-    if (!module || !is_known_mode(std::uint32_t(kind.mode)) || std::uint32_t(kind.gradients) > 1) return false;
+    if (!module || !is_known_mode(std::uint32_t(kind.mode)) || std::uint32_t(kind.gradients) > 1 ||
+        std::uint32_t(kind.corners) > 1)
+        return false;
     return impl_->pipeline.pipeline(*module, kind_variant(kind, false)) &&
            impl_->pipeline.pipeline(*module, kind_variant(kind, true));
 }
@@ -265,7 +271,7 @@ std::uint32_t Tracer::live_bindings() const { return std::uint32_t(impl_->live.s
 Result<TraceBinding> Tracer::bind(const GpuAdf& adf, const TraceTargets& targets, std::uint32_t max_instances,
                                   Recording recording) {
     Context& context = *impl_->context;
-    if (!adf.nodes.view || !adf.buckets.view || !adf.corners.view || adf.adfs.empty())
+    if (!adf.nodes.view || !adf.buckets.view || !adf.corners.view || !adf.corner_image.view || adf.adfs.empty())
         return Error{"cannot bind an ADF that is not uploaded", ErrorKind::invalid_argument};
     if (!targets.colour.view) return Error{"the colour target needs an image view", ErrorKind::invalid_argument};
     if (targets.width == 0 || targets.height == 0 || targets.width > kMaxImageSide || targets.height > kMaxImageSide)
@@ -440,7 +446,7 @@ Result<TraceBinding> Tracer::bind(const GpuAdf& adf, const TraceTargets& targets
         {L::BINDING_BVH, binding.bvh.view}};
     VkDescriptorImageInfo image_infos[kTraceImages];
     const VkDescriptorBufferInfo frame_info{binding.frame.buffer, 0, VK_WHOLE_SIZE};
-    VkWriteDescriptorSet writes[kTraceImages + kTraceTexelBuffers + kTraceUniformBuffers] = {};
+    VkWriteDescriptorSet writes[kTraceImages + kTraceTexelBuffers + kTraceSampledImages + kTraceUniformBuffers] = {};
     std::uint32_t n = 0;
     for (std::uint32_t i = 0; i < kTraceImages; ++i, ++n) {
         image_infos[i] = {VK_NULL_HANDLE, images[i].second, VK_IMAGE_LAYOUT_GENERAL};
@@ -453,6 +459,11 @@ Result<TraceBinding> Tracer::bind(const GpuAdf& adf, const TraceTargets& targets
         writes[n].dstBinding = buffers[i].first;
         writes[n].pTexelBufferView = &buffers[i].second;
     }
+    const VkDescriptorImageInfo corner_image{VK_NULL_HANDLE, adf.corner_image.view,
+                                             VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL};
+    writes[n].descriptorType = kSampled;
+    writes[n].dstBinding = L::BINDING_CORNER_IMAGE;
+    writes[n++].pImageInfo = &corner_image;
     writes[n].descriptorType = kUniform;
     writes[n].dstBinding = L::BINDING_FRAME;
     writes[n++].pBufferInfo = &frame_info;
@@ -564,7 +575,7 @@ struct PlannedFrame {
 Result<PlannedFrame> plan_frame(const TraceBinding& binding, const GpuAdf& adf, const TraceCamera& camera,
                                 const TraceOptions& options, std::span<const TraceInstance> instances) {
     if (!binding.set) return Error{"the trace binding is empty", ErrorKind::invalid_argument};
-    if (binding.kind.mode != adf.mode || binding.upload_id != adf.upload_id)
+    if (binding.kind.mode != adf.mode || binding.kind.corners != adf.corner_path || binding.upload_id != adf.upload_id)
         return Error{"the trace binding was made for another ADF (bind again after every upload)",
                      ErrorKind::invalid_argument};
     if (Result<void> s = validate(options); !s) return s.error();
