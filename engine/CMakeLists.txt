@@ -31,6 +31,8 @@ add_library(vkadf_gpu STATIC
   src/gpu/tracer.cpp
   src/gpu/probe.cpp
   src/gpu/host_lighting.cpp
+  src/gpu/query.cpp
+  src/gpu/query_reference.cpp
 )
 target_link_libraries(vkadf_gpu PUBLIC vkadf_format Vulkan::Vulkan PRIVATE vkadf_shader_headers)
 

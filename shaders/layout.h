@@ -233,6 +233,9 @@ VKADF_CONST BINDING_FRAME = 12u;       // trace: uniform buffer TraceFrame (repl
 VKADF_CONST BINDING_PROBE_POINTS = 3u;   // probe: storage buffer vec4 (world xyz)
 VKADF_CONST BINDING_PROBE_RESULTS = 4u;  // probe: storage buffer vec4 (distance, gradient)
 VKADF_CONST BINDING_PROBE_CELLS = 5u;    // probe: storage buffer uvec4 (leaf level, cell position)
+// The query (vkadf/query.h) binds the ADF (0-2), the instances and their BVH (9, 10) and these:
+VKADF_CONST BINDING_QUERY_POINTS = 3u;   // query: storage buffer vec4 (world xyz; w unused)
+VKADF_CONST BINDING_QUERY_RESULTS = 4u;  // query: storage buffer vec4 (world distance, world gradient)
 
 // Specialization constants of every pipeline: the reconstruction mode (MODE_*), the gradient
 // format (GRADIENTS_*) and, for the tracer, whether the shading effects (soft shadows, ambient
@@ -271,6 +274,7 @@ VKADF_CONSTF SOFT_SHADOW_SHARPNESS = 16.0f;
 VKADF_CONST TRACE_WORKGROUP_X = 8u;  // lavapipe runs narrower groups ~100x slower
 VKADF_CONST TRACE_WORKGROUP_Y = 8u;
 VKADF_CONST PROBE_WORKGROUP = 64u;
+VKADF_CONST QUERY_WORKGROUP = 64u;
 
 // Output flags of the tracer: which optional images are written.
 VKADF_CONST OUTPUT_DEPTH = 1u;
@@ -332,6 +336,13 @@ struct HostLightParams {
     vec4 light;                       // xyz: unit direction towards the light (world); w: sharpness k
     vec4 extent;                      // x: occlusion radius, y: shadow ray offset (world units)
     uvec4 size;                       // x: width, y: height, z: instance count, w: HOST_LIGHT_* flags
+};
+
+// Push constants of query.comp: the points of a batch query against the instances.
+struct QueryParams {
+    uvec4 count;  // x: number of points, y: the dispatch's first point (record() splits the points
+                  // into dispatches of at most maxComputeWorkGroupCount[0] groups), z: the
+                  // instances in the BVH (scene_instances), w: unused
 };
 
 // The tile list: one uint per tile of TRACE_WORKGROUP_X x TRACE_WORKGROUP_Y pixels, x | y << 16

@@ -187,4 +187,119 @@ float world_occlusion(vec3 p, vec3 n, float radius, uint skip) {
     return clamp(1.0 - 2.5 * occlusion / radius, 0.0, 1.0);
 }
 
+// ---- Queries: distance and gradient at world points ---------------------------------------------
+
+// a + b as a float and its rounding error (Knuth's TwoSum; `precise` keeps the compiler from
+// simplifying the error away).
+float two_sum(float a, float b, out float error) {
+    precise float s = a + b;
+    precise float b_part = s - a;
+    precise float e = (a - (s - b_part)) + (b - b_part);
+    error = e;
+    return s;
+}
+
+// a * b as a float and its rounding error (Dekker's TwoProduct with Veltkamp's split: not fma,
+// which a driver may compute as a multiply and an add, as lavapipe does).
+float two_product(float a, float b, out float error) {
+    precise float p = a * b;
+    precise float ca = 4097.0 * a, cb = 4097.0 * b;
+    precise float a_hi = ca - (ca - a), b_hi = cb - (cb - b);
+    precise float a_lo = a - a_hi, b_lo = b - b_hi;
+    precise float e = ((a_hi * b_hi - p) + a_hi * b_lo + a_lo * b_hi) + a_lo * b_lo;
+    error = e;
+    return p;
+}
+
+// dot(row.xyz, p) + row.w from the record's floats, rounded about once rather than at every
+// operation: the products' rounding errors and the sums' are added at the end. A point in root units is then as near the exact map of the float coefficients as a float
+// can be, which the C++ reference also computes (vkadf/query.h).
+float accurate_row(vec4 row, vec3 p) {
+    precise float s = row.w, e = 0.0;
+    for (int k = 0; k < 3; ++k) {
+        float product_error, sum_error;
+        float product = two_product(row[k], p[k], product_error);
+        s = two_sum(s, product, sum_error);
+        e += sum_error + product_error;
+    }
+    precise float q = s + e;
+    return q;
+}
+vec3 world_to_root_accurate(uint i, vec3 p) {
+    return vec3(accurate_row(instance_vec4(i, 11u), p), accurate_row(instance_vec4(i, 12u), p),
+                accurate_row(instance_vec4(i, 13u), p));
+}
+
+// The value field_value() gives at a point (root units) and its gradient there (root units): the
+// reconstruction's own inside the root cube; outside it, along the axes on which the point lies
+// past the cube, the gradient of the way to the nearest boundary point, and the reconstruction's
+// along the others (the exact gradient of field_value's extension).
+vec4 field_value_and_gradient(vec3 local) {
+    vec3 inside = clamp(local, vec3(0.0), vec3(1.0));
+    Leaf leaf = find_leaf(inside);
+    vec3 uvw = cell_uvw(leaf, inside);
+    ValueCell cell = value_cell(load_cell(leaf), leaf.size);
+    vec3 gradient = cell_field(cell, uvw).yzw * leaf.scale;
+    vec3 out_of_cube = local - inside;
+    float beyond = length(out_of_cube);
+    if (beyond > 0.0) {
+        bvec3 clamped = notEqual(out_of_cube, vec3(0.0));
+        gradient = mix(gradient, out_of_cube / beyond, clamped);
+    }
+    return vec4(cell_value(cell, uvw) + beyond, gradient);
+}
+
+// The world gradient of instance i's distance value(world_to_root(p)) * s, from the gradient in
+// root units: s times the transpose of the map's linear part (rows 11..13).
+vec3 world_gradient(uint i, vec3 root_gradient, float s) {
+    return (root_gradient.x * instance_vec4(i, 11u).xyz + root_gradient.y * instance_vec4(i, 12u).xyz +
+            root_gradient.z * instance_vec4(i, 13u).xyz) * s;
+}
+
+// The least world distance from p over the instances and its world gradient (vkadf/query.h): an
+// ADF's value times its instance's least_world_per_root, for a map other than a similarity at
+// least the way to the instance's box; `nearest`: the instance it comes from (INSTANCE_MISS, with
+// +inf and a zero gradient, when there are none). Boxes farther than the best so far are passed
+// over, unless p is inside them; of equal distances the first found wins. Each instance visited
+// is evaluated with its gradient, in one descent, rather than the nearest one again at the end.
+vec4 scene_distance(vec3 p, out uint nearest) {
+    const uint instances = scene_instances;
+    vec4 best = vec4(uintBitsToFloat(0x7F800000u), vec3(0.0));
+    nearest = INSTANCE_MISS;
+    uint stack[BVH_MAX_DEPTH];
+    uint top = 0u, node = 0u;
+    for (uint visited = 0u; visited < 2u * instances && instances > 0u; ++visited) {
+        uvec4 lo = texelFetch(bvh_texels, int(BVH_NODE_TEXELS * node));
+        uvec4 hi = texelFetch(bvh_texels, int(BVH_NODE_TEXELS * node + 1u));
+        vec3 box_lo = uintBitsToFloat(lo.xyz), box_hi = uintBitsToFloat(hi.xyz);
+        vec3 gap = max(max(box_lo - p, p - box_hi), vec3(0.0));
+        // Inside a box the instance may be nearer even than a negative best (inside two solids).
+        float to_box = length(gap);
+        bool near = to_box < best.x || to_box == 0.0;
+        if (near && hi.w != BVH_LEAF && top < BVH_MAX_DEPTH) {
+            stack[top++] = lo.w;
+            node = node + 1u;
+            continue;
+        }
+        if (near && hi.w == BVH_LEAF) {
+            uint k = lo.w;
+            select_instance_adf(k);
+            vec4 field = field_value_and_gradient(world_to_root_accurate(k, p));
+            float s = least_world_per_root(k);
+            vec4 d = vec4(field.x * s, world_gradient(k, field.yzw, s));
+            // Under a map other than a similarity that is a lower bound of the world distance,
+            // and so is the way to the box that holds the surface: the larger is the better one.
+            if ((instance_texel(k, 0u).w & INSTANCE_SIMILARITY) == 0u && to_box > 0.0 && to_box > d.x)
+                d = vec4(to_box, (p - clamp(p, box_lo, box_hi)) / to_box);
+            if (d.x < best.x) {
+                best = d;
+                nearest = k;
+            }
+        }
+        if (top == 0u) break;
+        node = stack[--top];
+    }
+    return best;
+}
+
 #endif

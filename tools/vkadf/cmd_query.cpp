@@ -1,4 +1,5 @@
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -6,9 +7,13 @@
 #include <limits>
 
 #include "cli.h"
-#include "vkadf/scene.h"
+#include "common/options.h"
+#include "gpu/frame_plan.h"
+#include "scene.h"
 #include "util/atomic_file.h"
 #include "util/parallel.h"
+#include "vkadf/query.h"
+#include "vkadf/scene.h"
 
 namespace vkadf::cli {
 
@@ -60,7 +65,7 @@ Json error_stats(std::vector<double> errors) {
 
 struct QueryOptions {
     std::string input, points, out;
-    bool json = false;
+    bool json = false, gpu = false, check = false, validation = false;
 };
 
 // The scene's distance at world points: the minimum over its instances (the union of their
@@ -74,6 +79,104 @@ struct SceneQuery {
     double root = 0.0, promised = 0.0, band = 0.0;  // the coarsest instance's, in world units
 };
 
+// Errors against exact distances need world distances: a scene of similarities only (the GPU
+// query's lower bound for the other maps is no distance to compare).
+Result<void> only_similarities(const AdfScene& scene) {
+    for (std::size_t k = 0; k < scene.instances.size(); ++k) {
+        const SceneInstance& instance = scene.instances[k];
+        if (!is_similarity_with_mirror(instance.transform))
+            return Error{"instance " + std::to_string(k) + (instance.name.empty() ? "" : " ('" + instance.name + "')") +
+                             " is not a similarity (it scales non-uniformly or shears), so its ADF's distances are "
+                             "not world distances times one factor: query the merged build (`vkadf build` without "
+                             "--scene) instead",
+                         ErrorKind::unsupported};
+    }
+    return success();
+}
+
+double seconds_since(std::chrono::steady_clock::time_point start) {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
+// The GPU query of every point (vkadf/query.h), timed after a warm-up batch; with `check`, the
+// C++ reference too, timed on all cores, and how far the GPU is from it.
+struct GpuRun {
+    std::vector<float> values;
+    Json json;
+};
+
+Result<GpuRun> query_on_gpu(const QueryOptions& o, const AdfScene& scene, const std::vector<glm::vec3>& points) {
+    auto made = make_context(o.validation);
+    if (!made) return made.error();
+    Context& context = *made.value();
+    auto uploaded = upload_adfs(context, scene.adfs);
+    if (!uploaded) return uploaded.error();
+    GpuAdf gpu_adf = uploaded.value();
+    const std::vector<TraceInstance> instances = trace_instances(scene);
+    GpuRun run;
+    std::vector<glm::vec4> results;
+    double seconds = 0.0;
+    {
+        auto query = Query::create(context, {{query_kind(gpu_adf)}});
+        if (!query) {
+            destroy_gpu_adf(context, gpu_adf);
+            return query.error();
+        }
+        const std::size_t warm = std::min<std::size_t>(points.size(), 4096);
+        auto warmed = query_points(context, *query.value(), gpu_adf, instances, std::span(points).first(warm));
+        const auto start = std::chrono::steady_clock::now();
+        auto queried = warmed ? query_points(context, *query.value(), gpu_adf, instances, points) : warmed;
+        seconds = seconds_since(start);
+        if (!queried) {
+            query.value().reset();
+            destroy_gpu_adf(context, gpu_adf);
+            return queried.error();
+        }
+        results = std::move(queried.value());
+    }
+    destroy_gpu_adf(context, gpu_adf);
+    if (context.validation_message_count() > 0)
+        return Error{std::to_string(context.validation_message_count()) + " Vulkan validation messages (see above)",
+                     ErrorKind::internal};
+    run.values.resize(results.size());
+    for (std::size_t i = 0; i < results.size(); ++i) run.values[i] = results[i].x;
+    run.json = {{"device", context.device_name()},
+                {"seconds", seconds},
+                {"points_per_second", double(points.size()) / std::max(seconds, 1e-9)}};
+    if (!o.check) return run;
+    const auto start = std::chrono::steady_clock::now();
+    std::vector<std::uint32_t> nearest;
+    auto reference = query_reference(scene.adfs, instances, points, &nearest);
+    const double reference_seconds = seconds_since(start);
+    if (!reference) return reference.error();
+    // Each point's error in finest cells of its nearest instance, in world units (by the least
+    // stretch of its map).
+    std::vector<double> cells;
+    for (const TraceInstance& instance : instances) {
+        const Adf& adf = scene.adfs[instance.adf];
+        cells.push_back(double(least_world_per_root(instance.transform, adf.root_min, adf.root_size)) /
+                        double(1u << adf.max_level));
+    }
+    double worst = 0.0, worst_gradient = 0.0;
+    std::size_t over = 0;
+    for (std::size_t i = 0; i < results.size(); ++i) {
+        const glm::vec4 r = (*reference)[i], g = results[i];
+        if (nearest[i] == kNoInstance) continue;
+        const double e = std::fabs(double(g.x) - double(r.x)) / cells[nearest[i]];
+        worst = std::max(worst, e);
+        over += e > 1e-5;
+        worst_gradient = std::max(worst_gradient, double(glm::length(glm::vec3(g.y - r.y, g.z - r.z, g.w - r.w))));
+    }
+    run.json["check"] = {{"reference_threads", hardware_threads()},
+                         {"reference_seconds", reference_seconds},
+                         {"reference_points_per_second", double(points.size()) / std::max(reference_seconds, 1e-9)},
+                         {"speedup", reference_seconds / std::max(seconds, 1e-9)},
+                         {"max_error_cells", worst},
+                         {"points_over_1e-5_cells", over},
+                         {"max_gradient_error", worst_gradient}};
+    return run;
+}
+
 Result<SceneQuery> query_scene(const AdfScene& scene, const std::vector<glm::vec3>& points) {
     struct Placed {
         const Adf* adf;
@@ -83,15 +186,11 @@ Result<SceneQuery> query_scene(const AdfScene& scene, const std::vector<glm::vec
     };
     std::vector<Placed> placed;
     SceneQuery out;
+    if (Result<void> s = only_similarities(scene); !s) return s.error();
     for (std::size_t k = 0; k < scene.instances.size(); ++k) {
         const SceneInstance& instance = scene.instances[k];
         double scale = 1.0;
-        if (!is_similarity_with_mirror(instance.transform, &scale))
-            return Error{"instance " + std::to_string(k) + (instance.name.empty() ? "" : " ('" + instance.name + "')") +
-                             " is not a similarity (it scales non-uniformly or shears), so its ADF's distances are "
-                             "not world distances times one factor: query the merged build (`vkadf build` without "
-                             "--scene) instead",
-                         ErrorKind::unsupported};
+        is_similarity_with_mirror(instance.transform, &scale);
         const Adf& adf = scene.adfs[instance.adf];
         AdfScene one;
         one.adfs.push_back(Adf{});
@@ -128,17 +227,45 @@ Result<SceneQuery> query_scene(const AdfScene& scene, const std::vector<glm::vec
 }
 
 int run_query(const QueryOptions& o) {
+    if (o.check && !o.gpu) return fail("--check compares the GPU query with the C++ reference: it needs --gpu");
     auto samples = read_samples(o.points);
     const bool scene_file = is_scene_file(o.input);
     double root = 0.0, promised = 0.0, relative = 0.0, band = 0.0;
     std::vector<float> values;
     Json j;
-    if (scene_file) {
+    if (o.gpu) {
+        // A plain .adf is a scene of it placed once (load_scene): one code path for both.
         auto scene = load_scene(o.input);
         if (!scene) return fail(scene.message());
         if (!samples) return fail(samples.message());
+        if (Result<void> s = only_similarities(scene.value()); !s) return fail(s.message());
+        auto run = query_on_gpu(o, scene.value(), samples->points);
+        if (!run) return fail(run.message());
+        values = std::move(run->values);
+        for (const SceneInstance& instance : scene->instances) {
+            const Adf& adf = scene->adfs[instance.adf];
+            double scale = 1.0;
+            is_similarity_with_mirror(instance.transform, &scale);
+            root = std::max(root, scale * adf.root_size);
+            promised = std::max(promised, scale * adf.max_error * adf.root_size);
+            band = std::max(band, 2.0 * scale * adf.root_size / double(1u << adf.max_level));
+        }
+        relative = promised / root;
+        j["points"] = values.size();
+        if (scene_file) {
+            j["instances"] = scene->instances.size();
+            j["adfs"] = scene->adfs.size();
+        }
+        j["path"] = "gpu";
+        j["gpu"] = run->json;
+    } else if (scene_file) {
+        auto scene = load_scene(o.input);
+        if (!scene) return fail(scene.message());
+        if (!samples) return fail(samples.message());
+        const auto start = std::chrono::steady_clock::now();
         auto queried = query_scene(scene.value(), samples->points);
         if (!queried) return fail(queried.message());
+        const double seconds = seconds_since(start);
         values = std::move(queried->values);
         root = queried->root;
         promised = queried->promised;
@@ -147,19 +274,29 @@ int run_query(const QueryOptions& o) {
         j["points"] = values.size();
         j["instances"] = scene->instances.size();
         j["adfs"] = scene->adfs.size();
+        j["path"] = "cpu";
+        j["cpu"] = {{"threads", hardware_threads()},
+                    {"seconds", seconds},
+                    {"points_per_second", double(values.size()) / std::max(seconds, 1e-9)}};
     } else {
         auto adf = load_adf(o.input);
         if (!adf) return fail(adf.message());
         if (!samples) return fail(samples.message());
         values.resize(samples->points.size());
+        const auto start = std::chrono::steady_clock::now();
         parallel_for(values.size(), 1024, [&](std::size_t b, std::size_t e) {
             for (std::size_t i = b; i < e; ++i) values[i] = sample(adf.value(), samples->points[i]);
         });
+        const double seconds = seconds_since(start);
         root = adf->root_size;
         promised = adf->max_error * root;
         relative = adf->max_error;
         band = 2.0 * root / double(1u << adf->max_level);
         j["points"] = values.size();
+        j["path"] = "cpu";
+        j["cpu"] = {{"threads", hardware_threads()},
+                    {"seconds", seconds},
+                    {"points_per_second", double(values.size()) / std::max(seconds, 1e-9)}};
     }
     const std::size_t n = values.size();
     std::vector<double> all, near;
@@ -183,6 +320,17 @@ int run_query(const QueryOptions& o) {
         return 0;
     }
     std::printf("%zu points; promised max error %.4g (world), %.3g of the root side\n", n, promised, relative);
+    const Json& timing = j[j["path"] == "gpu" ? "gpu" : "cpu"];
+    std::printf("%s query: %.4g points/s (%.3f s)\n", j["path"] == "gpu" ? "GPU" : "C++",
+                double(timing["points_per_second"]), double(timing["seconds"]));
+    if (timing.contains("check")) {
+        const Json& c = timing["check"];
+        std::printf(
+            "C++ reference on %u threads: %.4g points/s; GPU %.3gx; max |GPU - C++| %.3g of the finest cell "
+            "(%zu points over 1e-5), gradient %.3g\n",
+            unsigned(c["reference_threads"]), double(c["reference_points_per_second"]), double(c["speedup"]),
+            double(c["max_error_cells"]), std::size_t(c["points_over_1e-5_cells"]), double(c["max_gradient_error"]));
+    }
     for (const char* part : {"all", "near_surface"}) {
         const Json& s = j[part];
         if (s["count"] == 0) continue;
@@ -198,18 +346,24 @@ int run_query(const QueryOptions& o) {
 Command query_command(CLI::App& vkadf) {
     auto o = std::make_shared<QueryOptions>();
     CLI::App* app = add_command(vkadf, "query", "reconstruction error against exact distances",
-                                "IN.adf|SCENE.adf --points P.samples.bin [--json] [--out D.bin]",
+                                "IN.adf|SCENE.adf --points P.samples.bin [--gpu [--check]] [--json] [--out D.bin]",
                                 "Evaluates the ADF (C++ reference reconstruction) at the points of a samples file\n"
                                 "(uint64 count, then x, y, z, d float32; docs/conventions.md) and prints the error\n"
                                 "against the file's exact distances: max, RMS, 99th percentile, over all points and\n"
                                 "over points within 2 finest cells of the surface. Errors are in world units and,\n"
                                 "relative to the root side, comparable with --max-error. A scene file's distance is\n"
-                                "the minimum over its instances (similarity transforms only).");
+                                "the minimum over its instances (similarity transforms only). --gpu queries on the\n"
+                                "GPU (the same output; --json reports which path ran and its points per second).");
     app->add_option("IN.adf", o->input, "the ADF")->required();
     app->add_option("--points", o->points, "the samples file")->type_name("P.samples.bin")->required();
     app->add_option("--out", o->out, "also write the N reconstructed distances (float32, file order)")
         ->type_name("D.bin");
     app->add_flag("--json", o->json, "print the errors as one JSON object");
+    app->add_flag("--gpu", o->gpu, "query on the GPU (vkadf/query.h) instead of the C++ reference");
+    app->add_flag("--check", o->check,
+                  "with --gpu: also run the C++ reference on all cores; report its throughput and the GPU's "
+                  "largest difference from it");
+    options::add_validation_flag(*app, o->validation, true);
     return {app, "one .adf file", [o] { return run_query(*o); }};
 }
 

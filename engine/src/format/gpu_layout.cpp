@@ -374,6 +374,18 @@ std::vector<std::uint32_t> occupied_cells(const GpuLayout& gpu) {
     return cells;
 }
 
+void occupied_box(const std::vector<std::uint32_t>& cells, glm::dvec3& lo, glm::dvec3& hi) {
+    const double side = 1.0 / double(1u << OCCUPANCY_LEVEL);
+    lo = glm::dvec3(1.0);
+    hi = glm::dvec3(0.0);
+    for (std::uint32_t code : cells) {
+        const glm::dvec3 cell(occupied_cell_position(code));
+        lo = glm::min(lo, cell * side);
+        hi = glm::max(hi, (cell + 1.0) * side);
+    }
+    if (cells.empty()) lo = hi = glm::dvec3(0.0);
+}
+
 Result<void> validate(const GpuLayout& gpu) {
     auto fail = [](const std::string& what) { return Result<void>(Error{"invalid GPU layout: " + what}); };
     const glm::uvec4 tree = gpu.header.tree, hash = gpu.header.hash;

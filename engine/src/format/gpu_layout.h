@@ -42,6 +42,8 @@ Result<GpuLayout> encode_gpu_layout(const Adf& adf);
 // just below it; validate(gpu) first.
 inline constexpr std::uint32_t OCCUPANCY_LEVEL = layout::ENTRY_LEVEL + 1;
 std::vector<std::uint32_t> occupied_cells(const GpuLayout& gpu);
+// The box of occupied cells in root units (0 to 0 for none): every surface leaf lies inside it.
+void occupied_box(const std::vector<std::uint32_t>& cells, glm::dvec3& lo, glm::dvec3& hi);
 // An occupied cell's code and its integer position at OCCUPANCY_LEVEL.
 inline std::uint32_t occupied_cell_code(const glm::uvec3& cell) { return cell.x | cell.y << 8 | cell.z << 16; }
 inline glm::uvec3 occupied_cell_position(std::uint32_t code) { return {code & 0xFFu, (code >> 8) & 0xFFu, code >> 16}; }

@@ -85,8 +85,8 @@ void build_node(std::vector<glm::uvec4>& nodes, std::vector<std::uint32_t>& item
         centre_lo = glm::min(centre_lo, centre);
         centre_hi = glm::max(centre_hi, centre);
     }
-    const glm::vec3 flo(round_down(lo.x), round_down(lo.y), round_down(lo.z));
-    const glm::vec3 fhi(round_up(hi.x), round_up(hi.y), round_up(hi.z));
+    glm::vec3 flo, fhi;
+    float_box(lo, hi, flo, fhi);
     nodes.push_back(texel(flo, 0u));
     nodes.push_back(texel(fhi, 0u));
     if (last - first == 1) {
@@ -110,6 +110,27 @@ void build_node(std::vector<glm::uvec4>& nodes, std::vector<std::uint32_t>& item
 
 }  // namespace
 
+void occupied_world_box(const glm::dmat4& root_to_world, const glm::dvec3& occupied_min, const glm::dvec3& occupied_max,
+                        glm::dvec3& lo, glm::dvec3& hi) {
+    lo = glm::dvec3(HUGE_VAL);
+    hi = glm::dvec3(-HUGE_VAL);
+    for (int c = 0; c < 8; ++c) {
+        const glm::dvec3 corner{c & 1 ? occupied_max.x : occupied_min.x, c & 2 ? occupied_max.y : occupied_min.y,
+                                c & 4 ? occupied_max.z : occupied_min.z};
+        const glm::dvec3 w(root_to_world * glm::dvec4(corner, 1.0));
+        lo = glm::min(lo, w);
+        hi = glm::max(hi, w);
+    }
+    const double margin = 1e-5 * std::max({hi.x - lo.x, hi.y - lo.y, hi.z - lo.z, 1e-30});
+    lo -= margin;
+    hi += margin;
+}
+
+void float_box(const glm::dvec3& lo, const glm::dvec3& hi, glm::vec3& flo, glm::vec3& fhi) {
+    flo = glm::vec3(round_down(lo.x), round_down(lo.y), round_down(lo.z));
+    fhi = glm::vec3(round_up(hi.x), round_up(hi.y), round_up(hi.z));
+}
+
 std::vector<glm::uvec4> build_bvh(const std::vector<glm::dvec3>& box_min, const std::vector<glm::dvec3>& box_max) {
     std::vector<glm::uvec4> nodes;
     std::vector<std::uint32_t> items(box_min.size());
@@ -118,6 +139,16 @@ std::vector<glm::uvec4> build_bvh(const std::vector<glm::dvec3>& box_min, const 
     nodes.reserve(L::BVH_NODE_TEXELS * (2 * items.size() - 1));
     build_node(nodes, items, 0, items.size(), box_min, box_max);
     return nodes;
+}
+
+bool is_similarity_without_mirror(const glm::dmat4& transform) { return is_similarity(transform); }
+
+float least_world_per_root(const glm::dmat4& transform, const glm::dvec3& root_min, double root_size) {
+    if (is_similarity(transform)) return float(root_size * glm::length(glm::dvec3(transform[0])));
+    glm::dmat4 root_to_model = glm::translate(glm::dmat4(1.0), root_min);
+    root_to_model = glm::scale(root_to_model, glm::dvec3(root_size));
+    const glm::dmat4 root_to_world = transform * root_to_model;
+    return float(smallest_singular_value(glm::dmat3(root_to_world)) * (1.0 - 1e-6));
 }
 
 Result<FrameInstances> plan_instances(const GpuAdf& adf, const TraceCamera& camera,
@@ -193,8 +224,7 @@ Result<FrameInstances> plan_instances(const GpuAdf& adf, const TraceCamera& came
         auto world_row = [&](int r) {
             return glm::vec4(world_to_root[0][r], world_to_root[1][r], world_to_root[2][r], world_to_root[3][r]);
         };
-        const float least_scale =
-            similar ? world_per_root : float(smallest_singular_value(glm::dmat3(root_to_world)) * (1.0 - 1e-6));
+        const float least_scale = least_world_per_root(m, info.root_min, root);
         const glm::uvec4 record[L::INSTANCE_TEXELS] = {texel(local.eye, similar ? L::INSTANCE_SIMILARITY : 0u),
                                                        texel(local.forward, bits(world_per_root)),
                                                        texel(local.right, info.node_base),
@@ -212,20 +242,10 @@ Result<FrameInstances> plan_instances(const GpuAdf& adf, const TraceCamera& came
         frame.records.insert(frame.records.end(), std::begin(record), std::end(record));
         frame.cameras.push_back(local);
 
-        // Where its hits can be: the box of the ADF's occupied cells, in world space, with a
-        // margin for rounding.
-        glm::dvec3 lo(HUGE_VAL), hi(-HUGE_VAL);
-        for (int c = 0; c < 8; ++c) {
-            const glm::dvec3 corner{c & 1 ? info.occupied_max.x : info.occupied_min.x,
-                                    c & 2 ? info.occupied_max.y : info.occupied_min.y,
-                                    c & 4 ? info.occupied_max.z : info.occupied_min.z};
-            const glm::dvec3 w(root_to_world * glm::dvec4(corner, 1.0));
-            lo = glm::min(lo, w);
-            hi = glm::max(hi, w);
-        }
-        const double margin = 1e-5 * std::max({hi.x - lo.x, hi.y - lo.y, hi.z - lo.z, 1e-30});
-        frame.box_min.push_back(lo - margin);
-        frame.box_max.push_back(hi + margin);
+        glm::dvec3 lo, hi;
+        occupied_world_box(root_to_world, info.occupied_min, info.occupied_max, lo, hi);
+        frame.box_min.push_back(lo);
+        frame.box_max.push_back(hi);
         if (!info.occupied_cells.empty()) {
             traced.push_back(std::uint32_t(k));
             box_min.push_back(frame.box_min.back());

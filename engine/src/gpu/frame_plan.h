@@ -31,6 +31,24 @@ struct FrameInstances {
 Result<FrameInstances> plan_instances(const GpuAdf& adf, const TraceCamera& camera,
                                       std::span<const TraceInstance> instances);
 
+// The tracer's similarity (layout.h: INSTANCE_SIMILARITY): a rotation, translation and uniform
+// scale, within 1e-4 of the scale, without a mirror.
+bool is_similarity_without_mirror(const glm::dmat4& transform);
+
+// Record texel 10.w of an instance (shaders/layout.h, "Scenes"): the least world units per root
+// unit over all directions, so that a root-units distance times it bounds the world distance
+// from below. A similarity (rotation, translation, uniform scale; no mirror): its scale times the
+// root side, exactly the world distance per root unit; any other map: the smallest singular value
+// of the root-to-world map, less 1e-6 of it (power iteration, so that rounding keeps it a bound).
+float least_world_per_root(const glm::dmat4& transform, const glm::dvec3& root_min, double root_size);
+
+// Where an instance's surface can be, in world space: the box of its ADF's occupied cells
+// (GpuAdfInfo) mapped by root_to_world, with a margin for rounding; what the BVH is built over.
+void occupied_world_box(const glm::dmat4& root_to_world, const glm::dvec3& occupied_min, const glm::dvec3& occupied_max,
+                        glm::dvec3& lo, glm::dvec3& hi);
+// A box as the BVH holds it, in floats rounded outwards (so that it never loses a point).
+void float_box(const glm::dvec3& lo, const glm::dvec3& hi, glm::vec3& flo, glm::vec3& fhi);
+
 // A BVH over boxes, in the layout of shaders/layout.h: split at the median of the centres along
 // the widest axis, so its depth is at most ceil(log2(count)) + 1; leaves hold one box each.
 std::vector<glm::uvec4> build_bvh(const std::vector<glm::dvec3>& box_min, const std::vector<glm::dvec3>& box_max);

@@ -79,15 +79,7 @@ Result<PendingUpload> record_encoded(Context& context, std::span<const Adf> adfs
         info.bucket_base = std::uint32_t(std::min<std::uint64_t>(bases[1], 0xFFFFFFFFu));
         info.corner_base = std::uint32_t(std::min<std::uint64_t>(bases[2], 0xFFFFFFFFu));
         info.occupied_cells = occupied_cells(arrays);
-        const double side = 1.0 / double(1u << OCCUPANCY_LEVEL);
-        glm::dvec3 lo(1.0), hi(0.0);
-        for (std::uint32_t code : info.occupied_cells) {
-            const glm::dvec3 cell(occupied_cell_position(code));
-            lo = glm::min(lo, cell * side);
-            hi = glm::max(hi, (cell + 1.0) * side);
-        }
-        info.occupied_min = info.occupied_cells.empty() ? glm::dvec3(0.0) : lo;
-        info.occupied_max = info.occupied_cells.empty() ? glm::dvec3(0.0) : hi;
+        occupied_box(info.occupied_cells, info.occupied_min, info.occupied_max);
         gpu.adfs.push_back(std::move(info));
     }
 
