@@ -1,8 +1,11 @@
 // The vkadf command line as a user meets it: help on every command, clear errors with a
 // non-zero exit code for bad input, no partial or clobbered output, and the main jobs working.
+#include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <random>
 #include <sstream>
 
 #include <gtest/gtest.h>
@@ -414,4 +417,68 @@ TEST(Cli, UnknownCommandsAndOptionsAreRefused) {
     r = run_vkadf("build x.glb -o");
     EXPECT_EQ(r.status, 1);
     EXPECT_EQ(r.output, "vkadf: option -o needs a value (see vkadf build --help)\n");
+}
+
+// `vkadf query --gpu`: the same output file as the C++ path, inside the root cube within 1e-4 of
+// a finest cell of it (the GPU maps points to root units more exactly than sample() does:
+// vkadf/query.h); outside it the GPU adds the way to the cube, where sample() stops at the cube.
+// `--check` holds it against the C++ reference of the query within 1e-5 of a cell near the
+// surface and reports both throughputs; --check alone is refused, and so is a missing points
+// file, leaving no output.
+TEST(Cli, QueryOnTheGpuWritesWhatTheCpuQueryWrites) {
+    const std::string dir = vkadf::test::temp_dir();
+    const std::string adf_path = dir + "/bunny.adf";
+    CliRun r = run_vkadf("build " + vkadf::test::sample_mesh() + " -o " + adf_path + " --max-level 7 --quiet");
+    ASSERT_EQ(r.status, 0) << r.output;
+    auto adf = vkadf::load_adf(adf_path);
+    ASSERT_TRUE(adf) << adf.message();
+    std::vector<float> samples;
+    std::mt19937 rng(5);  // random points: a point on a leaf's face may read either leaf on either side
+    std::uniform_real_distribution<double> u(-0.2, 1.2);
+    for (int i = 0; i < 5000; ++i) {
+        const glm::dvec3 p = adf->root_min + adf->root_size * glm::dvec3(u(rng), u(rng), u(rng));
+        for (float v : {float(p.x), float(p.y), float(p.z), 0.0f}) samples.push_back(v);
+    }
+    {
+        std::ofstream out(dir + "/p.bin", std::ios::binary);
+        const std::uint64_t count = samples.size() / 4;
+        out.write(reinterpret_cast<const char*>(&count), 8);
+        out.write(reinterpret_cast<const char*>(samples.data()), std::streamsize(samples.size() * 4));
+    }
+    r = run_vkadf("query " + adf_path + " --points " + dir + "/p.bin --out " + dir + "/cpu.bin --json", "2>/dev/null");
+    ASSERT_EQ(r.status, 0) << r.output;
+    EXPECT_EQ(nlohmann::json::parse(r.output)["path"], "cpu");
+    r = run_vkadf("query " + adf_path + " --points " + dir + "/p.bin --gpu --check --out " + dir + "/gpu.bin --json",
+                  "2>/dev/null");
+    ASSERT_EQ(r.status, 0) << r.output;
+    const auto j = nlohmann::json::parse(r.output);
+    EXPECT_EQ(j["path"], "gpu");
+    EXPECT_EQ(j["points"], 5000);
+    EXPECT_GT(double(j["gpu"]["points_per_second"]), 0.0);
+    EXPECT_GT(double(j["gpu"]["check"]["reference_points_per_second"]), 0.0);
+    EXPECT_GT(std::size_t(j["gpu"]["check"]["near_surface_points"]), 100u);
+    EXPECT_LE(double(j["gpu"]["check"]["near_surface_max_error_cells"]), 1e-5);
+    const std::string cpu = read_file(dir + "/cpu.bin"), gpu = read_file(dir + "/gpu.bin");
+    ASSERT_EQ(cpu.size(), 5000u * 4);
+    ASSERT_EQ(gpu.size(), cpu.size());
+    const double cell = adf->root_size / double(1u << adf->max_level);
+    for (std::size_t i = 0; i < 5000; ++i) {
+        float a, b;
+        std::memcpy(&a, cpu.data() + 4 * i, 4);
+        std::memcpy(&b, gpu.data() + 4 * i, 4);
+        const glm::vec3 local =
+            (glm::vec3(samples[4 * i], samples[4 * i + 1], samples[4 * i + 2]) - glm::vec3(adf->root_min)) /
+            float(adf->root_size);
+        if (glm::all(glm::greaterThanEqual(local, glm::vec3(0.0f))) &&
+            glm::all(glm::lessThanEqual(local, glm::vec3(1.0f))))
+            EXPECT_NEAR(a, b, 1e-4 * cell + 1e-6 * std::fabs(a)) << i;
+        else
+            EXPECT_GT(b, a) << i;
+    }
+    r = run_vkadf("query " + adf_path + " --points " + dir + "/p.bin --check");
+    EXPECT_NE(r.status, 0);
+    EXPECT_NE(r.output.find("--check"), std::string::npos) << r.output;
+    r = run_vkadf("query " + adf_path + " --points " + dir + "/none.bin --gpu --out " + dir + "/none.d");
+    EXPECT_NE(r.status, 0);
+    EXPECT_FALSE(fs::exists(dir + "/none.d"));
 }

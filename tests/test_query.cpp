@@ -51,7 +51,8 @@ std::vector<glm::dvec3> adf_points(const Adf& adf, std::size_t per_kind, std::mt
         points.push_back(p);
         ++near;
     }
-    for (std::size_t i = 0; i < per_kind; ++i) points.push_back(adf.root_min + root * glm::dvec3(u(rng), u(rng), u(rng)));
+    for (std::size_t i = 0; i < per_kind; ++i)
+        points.push_back(adf.root_min + root * glm::dvec3(u(rng), u(rng), u(rng)));
     for (std::size_t i = 0; i < per_kind; ++i)
         points.push_back(adf.root_min + root * (glm::dvec3(u(rng), u(rng), u(rng)) * 2.0 - 0.5));
     for (std::size_t i = 0; i < per_kind / 10; ++i)
@@ -81,8 +82,8 @@ Agreement compare(const std::vector<glm::vec4>& gpu, const std::vector<glm::vec4
     Agreement a;
     for (std::size_t i = 0; i < gpu.size(); ++i) {
         if (std::isnan(reference[i].x)) {
-            a.nan_mismatches += !(std::isnan(gpu[i].x) && std::isnan(gpu[i].y) && std::isnan(gpu[i].z) &&
-                                  std::isnan(gpu[i].w));
+            a.nan_mismatches +=
+                !(std::isnan(gpu[i].x) && std::isnan(gpu[i].y) && std::isnan(gpu[i].z) && std::isnan(gpu[i].w));
             continue;
         }
         const double finest_cell = finest(i);
@@ -132,9 +133,10 @@ TEST(Query, OneAdfOfEveryModeMatchesTheReference) {
         ASSERT_TRUE(reference) << reference.message();
         const double cell = adf.root_size / double(1u << adf.max_level);
         const Agreement a = compare(*queried, *reference, [&](std::size_t) { return cell; });
-        std::printf("%s: %zu points, max |GPU - C++| near the surface %.3g of the finest cell, elsewhere %.3g of "
-                    "the bound, gradient %.3g\n",
-                    to_string(mode), points.size(), a.near, a.value, a.gradient);
+        std::printf(
+            "%s: %zu points, max |GPU - C++| near the surface %.3g of the finest cell, elsewhere %.3g of "
+            "the bound, gradient %.3g\n",
+            to_string(mode), points.size(), a.near, a.value, a.gradient);
         EXPECT_EQ(a.nan_mismatches, 0u) << to_string(mode);
         EXPECT_LE(a.near, 1e-5) << to_string(mode);
         EXPECT_LE(a.value, 1.0) << to_string(mode);
@@ -188,9 +190,10 @@ TEST(Query, SceneOfSeveralInstancesMatchesTheReference) {
     for (std::uint32_t k : nearest) ++nearest_count[k];
     for (std::size_t k = 0; k < instances.size(); ++k) EXPECT_GT(nearest_count[k], 1000u) << k;
     const Agreement a = compare(*queried, *reference, [&](std::size_t i) { return finest_cells[nearest[i]]; });
-    std::printf("%zu instances, %zu points: max |GPU - C++| near the surface %.3g of the finest cell, elsewhere "
-                "%.3g of the bound, gradient %.3g\n",
-                instances.size(), points.size(), a.near, a.value, a.gradient);
+    std::printf(
+        "%zu instances, %zu points: max |GPU - C++| near the surface %.3g of the finest cell, elsewhere "
+        "%.3g of the bound, gradient %.3g\n",
+        instances.size(), points.size(), a.near, a.value, a.gradient);
     EXPECT_LE(a.near, 1e-5);
     EXPECT_LE(a.value, 1.0);
     EXPECT_LE(a.gradient, kGradientBound);
@@ -263,9 +266,8 @@ TEST(Query, RecordsIntoTheHostsCommandBufferAndRefusesHostileCalls) {
     // ADF, too small or too large buffers, too many bindings.
     auto record_error = [&](std::span<const TraceInstance> instances, std::uint64_t count) {
         Result<void> r = success();
-        EXPECT_TRUE(submit_and_wait(*context, [&](VkCommandBuffer cmd) {
-            r = query.record(cmd, binding, gpu_adf, instances, count);
-        }));
+        EXPECT_TRUE(submit_and_wait(
+            *context, [&](VkCommandBuffer cmd) { r = query.record(cmd, binding, gpu_adf, instances, count); }));
         return r.ok() ? std::string() : r.message();
     };
     EXPECT_NE(record_error(both, n + 1).find("buffers hold 1000"), std::string::npos);

@@ -157,14 +157,20 @@ Result<GpuRun> query_on_gpu(const QueryOptions& o, const AdfScene& scene, const 
         cells.push_back(double(least_world_per_root(instance.transform, adf.root_min, adf.root_size)) /
                         double(1u << adf.max_level));
     }
-    double worst = 0.0, worst_gradient = 0.0;
-    std::size_t over = 0;
+    // Near the surface (within 2 finest cells) apart: far from it a float distance itself rounds
+    // by more than 1e-5 of a cell.
+    double worst = 0.0, worst_near = 0.0, worst_gradient = 0.0;
+    std::size_t near = 0, over = 0;
     for (std::size_t i = 0; i < results.size(); ++i) {
         const glm::vec4 r = (*reference)[i], g = results[i];
         if (nearest[i] == kNoInstance) continue;
-        const double e = std::fabs(double(g.x) - double(r.x)) / cells[nearest[i]];
+        const double cell = cells[nearest[i]], e = std::fabs(double(g.x) - double(r.x)) / cell;
         worst = std::max(worst, e);
-        over += e > 1e-5;
+        if (std::fabs(r.x) <= 2.0 * cell) {
+            ++near;
+            worst_near = std::max(worst_near, e);
+            over += e > 1e-5;
+        }
         worst_gradient = std::max(worst_gradient, double(glm::length(glm::vec3(g.y - r.y, g.z - r.z, g.w - r.w))));
     }
     run.json["check"] = {{"reference_threads", hardware_threads()},
@@ -172,7 +178,9 @@ Result<GpuRun> query_on_gpu(const QueryOptions& o, const AdfScene& scene, const 
                          {"reference_points_per_second", double(points.size()) / std::max(reference_seconds, 1e-9)},
                          {"speedup", reference_seconds / std::max(seconds, 1e-9)},
                          {"max_error_cells", worst},
-                         {"points_over_1e-5_cells", over},
+                         {"near_surface_points", near},
+                         {"near_surface_max_error_cells", worst_near},
+                         {"near_surface_points_over_1e-5_cells", over},
                          {"max_gradient_error", worst_gradient}};
     return run;
 }
@@ -327,9 +335,10 @@ int run_query(const QueryOptions& o) {
         const Json& c = timing["check"];
         std::printf(
             "C++ reference on %u threads: %.4g points/s; GPU %.3gx; max |GPU - C++| %.3g of the finest cell "
-            "(%zu points over 1e-5), gradient %.3g\n",
+            "near the surface (%zu of %zu points over 1e-5), %.3g anywhere; gradient %.3g\n",
             unsigned(c["reference_threads"]), double(c["reference_points_per_second"]), double(c["speedup"]),
-            double(c["max_error_cells"]), std::size_t(c["points_over_1e-5_cells"]), double(c["max_gradient_error"]));
+            double(c["near_surface_max_error_cells"]), std::size_t(c["near_surface_points_over_1e-5_cells"]),
+            std::size_t(c["near_surface_points"]), double(c["max_error_cells"]), double(c["max_gradient_error"]));
     }
     for (const char* part : {"all", "near_surface"}) {
         const Json& s = j[part];

@@ -66,8 +66,8 @@ struct QueryKind {
 QueryKind query_kind(const GpuAdf& adf);
 
 struct QueryCreateInfo {
-    std::vector<QueryKind> prepare;    // compiled by create(), so that nothing compiles later
-    std::uint32_t max_bindings = 16;   // bindings alive at once, at most (1..65536)
+    std::vector<QueryKind> prepare;   // compiled by create(), so that nothing compiles later
+    std::uint32_t max_bindings = 16;  // bindings alive at once, at most (1..65536)
 };
 
 // The host's storage buffers (VK_BUFFER_USAGE_STORAGE_BUFFER_BIT), read and written from offset

@@ -19,7 +19,8 @@ namespace L = layout;
 namespace {
 
 constexpr std::uint32_t kMaxBindingsLimit = 65536;
-constexpr VkDescriptorType kTexel = VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, kStorage = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
+constexpr VkDescriptorType kTexel = VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER,
+                           kStorage = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
 // By binding number (shaders/layout.h): the ADF, points, results, the instances and their BVH.
 constexpr VkDescriptorType kQueryBindings[] = {kTexel,     kTexel,     kTexel,     kStorage, kStorage, kUnusedBinding,
                                                kUnusedBinding, kUnusedBinding, kUnusedBinding, kTexel,   kTexel};
@@ -69,10 +70,11 @@ Result<std::unique_ptr<Query>> Query::create(Context& context, const QueryCreate
     auto impl = std::make_unique<Impl>();
     impl->context = &context;
     const std::vector<VkDescriptorType> bindings(std::begin(kQueryBindings), std::end(kQueryBindings));
-    auto pipeline =
-        create_compute_pipeline(context, {{query_comp_spirv, sizeof(query_comp_spirv)}}, bindings, sizeof(L::QueryParams));
+    auto pipeline = create_compute_pipeline(context, {{query_comp_spirv, sizeof(query_comp_spirv)}}, bindings,
+                                            sizeof(L::QueryParams));
     if (!pipeline)
-        return Error{"cannot create the query: " + pipeline.message(), pipeline.error().kind, pipeline.error().vk_result};
+        return Error{"cannot create the query: " + pipeline.message(), pipeline.error().kind,
+                     pipeline.error().vk_result};
     impl->pipeline = pipeline.value();
     const VkDescriptorPoolSize sizes[] = {{kTexel, kQueryTexelBuffers * info.max_bindings},
                                           {kStorage, kQueryStorageBuffers * info.max_bindings}};
@@ -82,8 +84,9 @@ Result<std::unique_ptr<Query>> Query::create(Context& context, const QueryCreate
     pool_info.maxSets = info.max_bindings;
     pool_info.poolSizeCount = 2;
     pool_info.pPoolSizes = sizes;
-    if (Result<void> s = vk_check(vkCreateDescriptorPool(context.device(), &pool_info, context.allocator(), &impl->pool),
-                                  "vkCreateDescriptorPool (query)");
+    if (Result<void> s =
+            vk_check(vkCreateDescriptorPool(context.device(), &pool_info, context.allocator(), &impl->pool),
+                     "vkCreateDescriptorPool (query)");
         !s)
         return s.error();
     impl->max_bindings = info.max_bindings;
@@ -114,7 +117,8 @@ Result<QueryBinding> Query::bind(const GpuAdf& adf, const QueryBuffers& buffers,
     if (!buffers.points || !buffers.results)
         return Error{"a query binding needs a points buffer and a results buffer", ErrorKind::invalid_argument};
     const VkDeviceSize range = context.properties().limits.maxStorageBufferRange;
-    for (auto [bytes, name] : {std::pair{buffers.points_bytes, "points"}, std::pair{buffers.results_bytes, "results"}}) {
+    for (auto [bytes, name] :
+         {std::pair{buffers.points_bytes, "points"}, std::pair{buffers.results_bytes, "results"}}) {
         if (bytes < kQueryPointBytes)
             return Error{std::string("the ") + name + " buffer must hold at least one point (16 bytes), not " +
                              std::to_string(bytes) + " bytes (QueryBuffers::" + name + "_bytes)",
@@ -147,7 +151,8 @@ Result<QueryBinding> Query::bind(const GpuAdf& adf, const QueryBuffers& buffers,
     };
     // The instance records and BVH, as the tracer's binding holds them (record() writes them).
     for (auto [buffer, bytes, what] :
-         {std::tuple{&binding.instances, VkDeviceSize(max_instances) * L::INSTANCE_TEXELS * 16, "query instance buffer"},
+         {std::tuple{&binding.instances, VkDeviceSize(max_instances) * L::INSTANCE_TEXELS * 16,
+                     "query instance buffer"},
           std::tuple{&binding.bvh, VkDeviceSize(2 * max_instances - 1) * L::BVH_NODE_TEXELS * 16,
                      "query instance BVH buffer"}}) {
         auto made =
@@ -258,8 +263,8 @@ Result<void> Query::record(VkCommandBuffer cmd, const QueryBinding& binding, con
                        VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_ACCESS_SHADER_READ_BIT);
 
     L::QueryParams params{};
-    params.count = glm::uvec4(std::uint32_t(count), 0u,
-                              std::uint32_t(frame->bvh.size() / L::BVH_NODE_TEXELS + 1) / 2, 0u);
+    params.count =
+        glm::uvec4(std::uint32_t(count), 0u, std::uint32_t(frame->bvh.size() / L::BVH_NODE_TEXELS + 1) / 2, 0u);
     vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, pipeline);
     vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, impl_->pipeline.layout, 0, 1, &binding.set, 0,
                             nullptr);

@@ -24,16 +24,15 @@ struct Placed {
     const Adf* adf;
     glm::dmat4 world_to_root;
     glm::dmat4 float_world_to_root;  // its coefficients rounded to float, as the instance record holds them
-    double world_per_root;  // the GPU's float factor (frame_plan.h), so both scale alike
-    bool similar;           // whether that is exact (else a lower bound)
-    glm::dvec3 lo, hi;      // the box of its occupied cells, as the GPU's BVH holds it
+    double world_per_root;           // the GPU's float factor (frame_plan.h), so both scale alike
+    bool similar;                    // whether that is exact (else a lower bound)
+    glm::dvec3 lo, hi;               // the box of its occupied cells, as the GPU's BVH holds it
 };
 
 }  // namespace
 
 Result<std::vector<glm::vec4>> query_reference(std::span<const Adf> adfs, std::span<const TraceInstance> instances,
-                                               std::span<const glm::vec3> points,
-                                               std::vector<std::uint32_t>* nearest) {
+                                               std::span<const glm::vec3> points, std::vector<std::uint32_t>* nearest) {
     // The occupied cells of each ADF, as upload_adfs finds them (from its GPU layout).
     std::vector<std::vector<std::uint32_t>> occupied(adfs.size());
     for (std::size_t a = 0; a < adfs.size(); ++a) {
