@@ -1,5 +1,5 @@
 // The one definition of everything the CPU and the GPU must agree on: node encoding,
-// the octree and corner hash as the GPU holds them, push constants of the tracer and the probe.
+// the octree and corner hash as the GPU holds them, push constants of the tracer, the query and the probe.
 // Included by C++ (engine/src/...) and by GLSL (shaders/*.comp). Keep it plain: only
 // constants and structs built from 4-component vectors and scalars, so that std430 /
 // push-constant layout and C++ layout match without padding rules.
