@@ -22,8 +22,9 @@ constexpr std::uint32_t kMaxBindingsLimit = 65536;
 constexpr VkDescriptorType kTexel = VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER,
                            kStorage = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
 // By binding number (shaders/layout.h): the ADF, points, results, the instances and their BVH.
-constexpr VkDescriptorType kQueryBindings[] = {kTexel,     kTexel,     kTexel,     kStorage, kStorage, kUnusedBinding,
-                                               kUnusedBinding, kUnusedBinding, kUnusedBinding, kTexel,   kTexel};
+constexpr VkDescriptorType kQueryBindings[] = {kTexel,         kTexel,         kTexel,         kStorage,
+                                               kStorage,       kUnusedBinding, kUnusedBinding, kUnusedBinding,
+                                               kUnusedBinding, kTexel,         kTexel};
 constexpr std::uint32_t kQueryTexelBuffers = 5, kQueryStorageBuffers = 2;
 
 std::uint32_t kind_variant(const QueryKind& kind) {
