@@ -1,5 +1,6 @@
 #version 450
 #extension GL_GOOGLE_include_directive : require
+#extension GL_EXT_samplerless_texture_functions : require
 // Batch distance queries against a scene (vkadf/query.h): for each world point, the least world
 // distance over the instances and the world gradient of the nearest one's distance, from the
 // same descent and reconstruction as the tracer's.

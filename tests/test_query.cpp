@@ -3,6 +3,7 @@
 // a scene of several instances (similar, non-uniformly scaled, mirrored), at points near the
 // surface, anywhere in the root cube, outside it and far away; and what hostile calls get.
 #include <cmath>
+#include <cstring>
 #include <cstdio>
 #include <random>
 
@@ -142,6 +143,35 @@ TEST(Query, OneAdfOfEveryModeMatchesTheReference) {
         EXPECT_LE(a.value, 1.0) << to_string(mode);
         EXPECT_LE(a.gradient, kGradientBound) << to_string(mode);
     }
+}
+
+// Both corner paths (the hash and the 3D image of bricks) decode the same corner words, so the
+// query reads the same results from either, bit for bit, for every reconstruction.
+TEST(Query, BothCornerPathsGiveTheSameResults) {
+    auto context = test::validated_context();
+    ASSERT_TRUE(context);
+    auto query = Query::create(*context);
+    ASSERT_TRUE(query) << query.message();
+    for (Mode mode : {Mode::trilinear, Mode::pseudo_tricubic, Mode::tricubic}) {
+        const Adf adf = bunny(mode, 6);
+        std::mt19937 rng(11);
+        const std::vector<glm::vec3> points = to_float(adf_points(adf, 2000, rng));
+        const TraceInstance instance{};
+        std::vector<glm::vec4> results[2];
+        for (CornerPath path : {CornerPath::hash, CornerPath::image}) {
+            auto gpu = upload_adf(*context, adf, path);
+            ASSERT_TRUE(gpu) << gpu.message();
+            GpuAdf gpu_adf = gpu.value();
+            auto queried = query_points(*context, *query.value(), gpu_adf, std::span(&instance, 1), points);
+            destroy_gpu_adf(*context, gpu_adf);
+            ASSERT_TRUE(queried) << queried.message();
+            results[std::size_t(path)] = *queried;
+        }
+        ASSERT_EQ(results[0].size(), results[1].size());
+        EXPECT_EQ(std::memcmp(results[0].data(), results[1].data(), results[0].size() * sizeof(glm::vec4)), 0)
+            << to_string(mode);
+    }
+    test::expect_validation_clean(*context);
 }
 
 // Several instances of two ADFs: a bunny as it is, a bunny turned and scaled by 1.5, a sphere

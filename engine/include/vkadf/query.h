@@ -57,10 +57,11 @@ namespace vkadf {
 // Bytes per point (vec4: world x, y, z, w unused) and per result (vec4: distance, gradient xyz).
 inline constexpr VkDeviceSize kQueryPointBytes = 16, kQueryResultBytes = 16;
 
-// What a query pipeline is compiled for: the ADF's reconstruction and gradient format.
+// What a query pipeline is compiled for: the ADF's reconstruction, gradient format and corner path.
 struct QueryKind {
     Mode mode = Mode::pseudo_tricubic;
     Gradients gradients = Gradients::oct16;
+    CornerPath corners = CornerPath::hash;
     bool operator==(const QueryKind&) const = default;
 };
 QueryKind query_kind(const GpuAdf& adf);

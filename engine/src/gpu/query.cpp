@@ -20,27 +20,32 @@ namespace {
 
 constexpr std::uint32_t kMaxBindingsLimit = 65536;
 constexpr VkDescriptorType kTexel = VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER,
-                           kStorage = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
-// By binding number (shaders/layout.h): the ADF, points, results, the instances and their BVH.
-constexpr VkDescriptorType kQueryBindings[] = {kTexel,         kTexel,         kTexel,         kStorage,
-                                               kStorage,       kUnusedBinding, kUnusedBinding, kUnusedBinding,
-                                               kUnusedBinding, kTexel,         kTexel};
+                           kStorage = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
+                           kCornerImage = VK_DESCRIPTOR_TYPE_SAMPLED_IMAGE;
+// By binding number (shaders/layout.h): the ADF, points, results, the instances and their BVH,
+// the ADF's corner image.
+constexpr VkDescriptorType kQueryBindings[] = {kTexel,         kTexel,         kTexel,         kStorage,       kStorage,
+                                               kUnusedBinding, kUnusedBinding, kUnusedBinding, kUnusedBinding, kTexel,
+                                               kTexel,         kUnusedBinding, kCornerImage};
 constexpr std::uint32_t kQueryTexelBuffers = 5, kQueryStorageBuffers = 2;
+static_assert(L::BINDING_CORNER_IMAGE == 12);
 
 std::uint32_t kind_variant(const QueryKind& kind) {
     GpuAdf adf;
     adf.mode = kind.mode;
     adf.gradients = kind.gradients;
+    adf.corner_path = kind.corners;
     return pipeline_variant(adf);
 }
 
 bool known(const QueryKind& kind) {
-    return is_known_mode(std::uint32_t(kind.mode)) && std::uint32_t(kind.gradients) <= 1;
+    return is_known_mode(std::uint32_t(kind.mode)) && std::uint32_t(kind.gradients) <= 1 &&
+           std::uint32_t(kind.corners) <= std::uint32_t(CornerPath::image);
 }
 
 }  // namespace
 
-QueryKind query_kind(const GpuAdf& adf) { return QueryKind{adf.mode, adf.gradients}; }
+QueryKind query_kind(const GpuAdf& adf) { return QueryKind{adf.mode, adf.gradients, adf.corner_path}; }
 
 struct Query::Impl {
     Context* context = nullptr;
@@ -78,12 +83,13 @@ Result<std::unique_ptr<Query>> Query::create(Context& context, const QueryCreate
                      pipeline.error().vk_result};
     impl->pipeline = pipeline.value();
     const VkDescriptorPoolSize sizes[] = {{kTexel, kQueryTexelBuffers * info.max_bindings},
-                                          {kStorage, kQueryStorageBuffers * info.max_bindings}};
+                                          {kStorage, kQueryStorageBuffers * info.max_bindings},
+                                          {kCornerImage, info.max_bindings}};
     VkDescriptorPoolCreateInfo pool_info{};
     pool_info.sType = VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO;
     pool_info.flags = VK_DESCRIPTOR_POOL_CREATE_FREE_DESCRIPTOR_SET_BIT;
     pool_info.maxSets = info.max_bindings;
-    pool_info.poolSizeCount = 2;
+    pool_info.poolSizeCount = std::uint32_t(std::size(sizes));
     pool_info.pPoolSizes = sizes;
     if (Result<void> s =
             vk_check(vkCreateDescriptorPool(context.device(), &pool_info, context.allocator(), &impl->pool),
@@ -189,7 +195,12 @@ Result<QueryBinding> Query::bind(const GpuAdf& adf, const QueryBuffers& buffers,
     const VkDescriptorBufferInfo storage[kQueryStorageBuffers] = {{buffers.points, 0, buffers.points_bytes},
                                                                   {buffers.results, 0, buffers.results_bytes}};
     const std::uint32_t storage_bindings[kQueryStorageBuffers] = {L::BINDING_QUERY_POINTS, L::BINDING_QUERY_RESULTS};
-    VkWriteDescriptorSet writes[kQueryTexelBuffers + kQueryStorageBuffers] = {};
+    const VkDescriptorImageInfo corner_image{VK_NULL_HANDLE, adf.corner_image.view,
+                                             VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL};
+    VkWriteDescriptorSet writes[kQueryTexelBuffers + kQueryStorageBuffers + 1] = {};
+    writes[kQueryTexelBuffers + kQueryStorageBuffers].descriptorType = kCornerImage;
+    writes[kQueryTexelBuffers + kQueryStorageBuffers].dstBinding = L::BINDING_CORNER_IMAGE;
+    writes[kQueryTexelBuffers + kQueryStorageBuffers].pImageInfo = &corner_image;
     for (std::uint32_t i = 0; i < kQueryTexelBuffers; ++i) {
         writes[i].descriptorType = kTexel;
         writes[i].dstBinding = views[i].first;
