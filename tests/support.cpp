@@ -121,6 +121,18 @@ ContextCreateInfo validated_info(std::shared_ptr<MessageLog> log) {
     return info;
 }
 
+Offscreen offscreen(Context& context, std::uint32_t width, std::uint32_t height) {
+    Offscreen o;
+    auto tracer = Tracer::create(context);
+    EXPECT_TRUE(tracer) << tracer.message();
+    if (!tracer) return o;
+    o.tracer = std::move(tracer.value());
+    auto renderer = OffscreenRenderer::create(context, *o.tracer, width, height);
+    EXPECT_TRUE(renderer) << renderer.message();
+    if (renderer) o.renderer = std::move(renderer.value());
+    return o;
+}
+
 std::unique_ptr<Context> validated_context(const ContextCreateInfo& info) {
     EXPECT_TRUE(info.validation) << "validated_context() with validation off";
     auto context = Context::create(info);

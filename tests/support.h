@@ -15,6 +15,8 @@
 #include "vkadf/distance.h"
 #include "vkadf/gpu.h"
 #include "vkadf/mesh.h"
+#include "vkadf/offscreen.h"
+#include "vkadf/tracer.h"
 
 namespace vkadf::test {
 
@@ -88,6 +90,15 @@ ContextCreateInfo validated_info(std::shared_ptr<MessageLog> log = nullptr);
 std::unique_ptr<Context> validated_context(const ContextCreateInfo& info = validated_info());
 // For checks before the end of a test (the end-of-test check covers the whole test anyway).
 void expect_validation_clean(const Context& context);
+
+// A tracer and an offscreen renderer of width x height on `context`, the set-up of most GPU
+// tests (failures are test failures: check `renderer` before using it). Members go in reverse:
+// the renderer before the tracer it uses.
+struct Offscreen {
+    std::unique_ptr<Tracer> tracer;
+    std::unique_ptr<OffscreenRenderer> renderer;
+};
+Offscreen offscreen(Context& context, std::uint32_t width, std::uint32_t height);
 
 // The validation messages a tool run left in its stderr (the CLI and the samples print every
 // message there as "validation error: ..." / "validation warning: ...", at teardown too).

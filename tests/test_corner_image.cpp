@@ -107,11 +107,9 @@ TEST(CornerImage, BricksHoldTheHashValues) {
 TEST(CornerImage, BothPathsGiveTheSameHits) {
     auto context = test::validated_context();
     ASSERT_TRUE(context);
-    auto tracer = Tracer::create(*context);
-    ASSERT_TRUE(tracer.ok()) << tracer.message();
     const int size = 128;
-    auto renderer = OffscreenRenderer::create(*context, *tracer.value(), size, size);
-    ASSERT_TRUE(renderer.ok()) << renderer.message();
+    test::Offscreen rig = test::offscreen(*context, size, size);
+    ASSERT_TRUE(rig.renderer);
     for (Variant v : kVariants) {
         const Adf adf = bunny(v.mode, 7, v.gradients);
         const double diag = glm::length(adf.bbox_max - adf.bbox_min);
@@ -124,7 +122,7 @@ TEST(CornerImage, BothPathsGiveTheSameHits) {
             EXPECT_EQ(gpu_adf.corner_path, path);
             TraceOptions options;
             options.soft_shadows = options.ambient_occlusion = false;
-            auto frame = renderer.value()->render(gpu_adf, camera, options);
+            auto frame = rig.renderer->render(gpu_adf, camera, options);
             destroy_gpu_adf(*context, gpu_adf);
             ASSERT_TRUE(frame.ok()) << frame.message();
             frames[int(path)] = std::move(frame.value());
@@ -139,7 +137,7 @@ TEST(CornerImage, BothPathsGiveTheSameHits) {
         EXPECT_EQ(frames[1].colour, frames[0].colour) << to_string(v.mode);
         EXPECT_EQ(frames[1].normal, frames[0].normal) << to_string(v.mode);
     }
-    renderer.value().reset();
+    rig.renderer.reset();
     test::expect_validation_clean(*context);
 }
 
@@ -200,11 +198,9 @@ TEST(CornerImage, ProbeEqualsTheReference) {
 TEST(CornerImage, SceneOfTwoAdfsReadsItsOwnBricks) {
     auto context = test::validated_context();
     ASSERT_TRUE(context);
-    auto tracer = Tracer::create(*context);
-    ASSERT_TRUE(tracer.ok()) << tracer.message();
     const int size = 128;
-    auto renderer = OffscreenRenderer::create(*context, *tracer.value(), size, size);
-    ASSERT_TRUE(renderer.ok()) << renderer.message();
+    test::Offscreen rig = test::offscreen(*context, size, size);
+    ASSERT_TRUE(rig.renderer);
     const Adf adfs[2] = {bunny(Mode::pseudo_tricubic, 6), bunny(Mode::pseudo_tricubic, 7)};
     std::vector<TraceInstance> instances;
     for (std::uint32_t i = 0; i < 2; ++i) {
@@ -227,7 +223,7 @@ TEST(CornerImage, SceneOfTwoAdfsReadsItsOwnBricks) {
         }
         TraceOptions options;
         options.instance = true;
-        auto frame = renderer.value()->render(gpu_adf, trace, options, instances);
+        auto frame = rig.renderer->render(gpu_adf, trace, options, instances);
         destroy_gpu_adf(*context, gpu_adf);
         ASSERT_TRUE(frame.ok()) << frame.message();
         frames[int(path)] = std::move(frame.value());
@@ -239,7 +235,7 @@ TEST(CornerImage, SceneOfTwoAdfsReadsItsOwnBricks) {
     EXPECT_GT(seen[1], 100u);
     EXPECT_EQ(frames[1].depth, frames[0].depth) << "the same words in both paths";
     EXPECT_EQ(frames[1].instance, frames[0].instance);
-    renderer.value().reset();
+    rig.renderer.reset();
     test::expect_validation_clean(*context);
 }
 

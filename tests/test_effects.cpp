@@ -65,14 +65,12 @@ TEST(Effects, OcclusionFollowsTheExactDistancesAcrossEmptyLeaves) {
     ASSERT_TRUE(gpu.ok()) << gpu.message();
     GpuAdf gpu_adf = gpu.value();
     {
-        auto tracer = Tracer::create(*context);
-        ASSERT_TRUE(tracer.ok());
-        auto renderer = OffscreenRenderer::create(*context, *tracer.value(), kSize, kSize);
-        ASSERT_TRUE(renderer.ok());
+        test::Offscreen rig = test::offscreen(*context, kSize, kSize);
+        ASSERT_TRUE(rig.renderer);
         const Camera camera = orbit_camera(Orbit{}, adf.bbox_min, adf.bbox_max);
         TraceOptions options;
         options.view = View::occlusion;
-        auto frame = renderer.value()->render(gpu_adf, camera, options);
+        auto frame = rig.renderer->render(gpu_adf, camera, options);
         ASSERT_TRUE(frame.ok()) << frame.message();
 
         const RayFrame rays = ray_frame(camera, kSize, kSize);
@@ -215,10 +213,8 @@ TEST_P(InstancesShadowAndOccludeEachOther, AsExactShadowRaysSay) {
     ASSERT_TRUE(gpu.ok()) << gpu.message();
     GpuAdf gpu_adf = gpu.value();
     {
-        auto tracer = Tracer::create(*context);
-        ASSERT_TRUE(tracer.ok());
-        auto renderer = OffscreenRenderer::create(*context, *tracer.value(), kSize, kSize);
-        ASSERT_TRUE(renderer.ok());
+        test::Offscreen rig = test::offscreen(*context, kSize, kSize);
+        ASSERT_TRUE(rig.renderer);
         // The sphere at the origin; the ground, the same sphere 5 times as large (or flattened
         // to a fifth of its height), 0.005 under its bottom.
         const double gap = 0.005, flat = ground_height;
@@ -235,7 +231,7 @@ TEST_P(InstancesShadowAndOccludeEachOther, AsExactShadowRaysSay) {
         options.instance = true;
         auto render = [&](View view, std::span<const TraceInstance> instances) {
             options.view = view;
-            auto frame = renderer.value()->render(gpu_adf, trace, options, instances);
+            auto frame = rig.renderer->render(gpu_adf, trace, options, instances);
             EXPECT_TRUE(frame.ok()) << frame.message();
             return std::move(frame.value());
         };

@@ -225,13 +225,11 @@ TEST(Gpu, BunnyRenderMatchesExactRayCasting) {
     Frame rendered;
     Scores scores[3];  // pseudo-tricubic, the same ADF as trilinear, the trilinear ADF
     {
-        auto tracer = Tracer::create(*context);
-        ASSERT_TRUE(tracer.ok()) << tracer.message();
-        auto renderer = OffscreenRenderer::create(*context, *tracer.value(), size, size);
-        ASSERT_TRUE(renderer.ok()) << renderer.message();
+        test::Offscreen rig = test::offscreen(*context, size, size);
+        ASSERT_TRUE(rig.renderer);
         const Adf* adfs[3] = {&adf, &as_trilinear, &trilinear};
         for (int k = 0; k < 3; ++k) {
-            auto frames = render_with_exact(*context, *renderer.value(), *adfs[k], oracle->mesh(), size);
+            auto frames = render_with_exact(*context, *rig.renderer, *adfs[k], oracle->mesh(), size);
             ASSERT_TRUE(frames.ok()) << frames.message();
             scores[k] = score(frames->first, frames->second, diag);
             if (k == 0) rendered = std::move(frames->first);
@@ -286,11 +284,9 @@ TEST(Gpu, BunnyRenderMatchesExactRayCasting) {
 TEST(Gpu, EverySchemeAndGradientFormatRendersLikeExactRayCasting) {
     auto context = test::validated_context();
     ASSERT_TRUE(context);
-    auto tracer = Tracer::create(*context);
-    ASSERT_TRUE(tracer.ok()) << tracer.message();
     const int size = 128;
-    auto renderer = OffscreenRenderer::create(*context, *tracer.value(), size, size);
-    ASSERT_TRUE(renderer.ok()) << renderer.message();
+    test::Offscreen rig = test::offscreen(*context, size, size);
+    ASSERT_TRUE(rig.renderer);
     struct Variant {
         Mode mode;
         Gradients gradients;
@@ -312,7 +308,7 @@ TEST(Gpu, EverySchemeAndGradientFormatRendersLikeExactRayCasting) {
           Variant{Mode::tricubic, Gradients::fp16, 4.8e-4, 1.51e-3, 3.94, 1.09e-3}}) {  // 3.7e-4 1.16e-3 3.03 8.4e-4
         std::unique_ptr<DistanceOracle> oracle;
         const Adf adf = build_mesh_adf("bunny", variant.mode, 7, 1e-3, &oracle, variant.gradients);
-        auto frames = render_with_exact(*context, *renderer.value(), adf, oracle->mesh(), size);
+        auto frames = render_with_exact(*context, *rig.renderer, adf, oracle->mesh(), size);
         ASSERT_TRUE(frames.ok()) << to_string(variant.mode) << ": " << frames.message();
         auto c = compare_frames(frames->first, frames->second, glm::length(adf.bbox_max - adf.bbox_min));
         ASSERT_TRUE(c.ok()) << c.message();
@@ -329,8 +325,8 @@ TEST(Gpu, EverySchemeAndGradientFormatRendersLikeExactRayCasting) {
         EXPECT_LT(c->normal_angle_mean, variant.normal_mean) << what;
         EXPECT_LT(a.p99, variant.reference_p99) << what;
     }
-    renderer.value().reset();
-    tracer.value().reset();
+    rig.renderer.reset();
+    rig.tracer.reset();
 }
 
 // Every shared mesh builds and renders, and shows up where the exact render does.
@@ -338,11 +334,9 @@ TEST(Gpu, EverySharedMeshBuildsAndRenders) {
     VKADF_REQUIRE_SHARED();
     auto context = test::validated_context();
     ASSERT_TRUE(context);
-    auto tracer = Tracer::create(*context);
-    ASSERT_TRUE(tracer.ok()) << tracer.message();
     const int size = 96;
-    auto renderer = OffscreenRenderer::create(*context, *tracer.value(), size, size);
-    ASSERT_TRUE(renderer.ok()) << renderer.message();
+    test::Offscreen rig = test::offscreen(*context, size, size);
+    ASSERT_TRUE(rig.renderer);
     struct Case {
         const char* name;
         // Bounds at 1.3x the measured hit/miss (of the 9,216 pixels), depth p99 (of the
@@ -361,7 +355,7 @@ TEST(Gpu, EverySharedMeshBuildsAndRenders) {
                           Case{"2CylinderEngine", 1.98e-3, 5.43e-2, 29.0, 1524}}) {  // 1.52e-3 4.18e-2 22.3 1572
         std::unique_ptr<DistanceOracle> oracle;
         const Adf adf = build_mesh_adf(m.name, Mode::pseudo_tricubic, 6, 2e-3, &oracle);
-        auto c = render_against_exact(*context, *renderer.value(), adf, oracle->mesh(), size);
+        auto c = render_against_exact(*context, *rig.renderer, adf, oracle->mesh(), size);
         ASSERT_TRUE(c.ok()) << m.name << ": " << c.message();
         std::printf("%-16s %7zu cells: %zu pixels hit in both, hit/miss %.3g, depth p99 %.3g, normal mean %.2f deg\n",
                     m.name, adf.nodes.size(), c->both_hit, c->hit_miss_disagreement, c->depth_error_p99,
@@ -371,8 +365,8 @@ TEST(Gpu, EverySharedMeshBuildsAndRenders) {
         EXPECT_LT(c->depth_error_p99, m.depth_p99) << m.name;
         EXPECT_LT(c->normal_angle_mean, m.normal_mean) << m.name;
     }
-    renderer.value().reset();
-    tracer.value().reset();
+    rig.renderer.reset();
+    rig.tracer.reset();
 }
 
 // Crossing the clear leaves whole (TraceOptions::cross_clear_leaves, layout.h KIND_CLEAR)
@@ -382,11 +376,9 @@ TEST(Gpu, EverySharedMeshBuildsAndRenders) {
 TEST(Gpu, CrossingClearLeavesChangesNoHit) {
     auto context = test::validated_context();
     ASSERT_TRUE(context);
-    auto tracer = Tracer::create(*context);
-    ASSERT_TRUE(tracer.ok()) << tracer.message();
     const int size = 160;
-    auto renderer = OffscreenRenderer::create(*context, *tracer.value(), size, size);
-    ASSERT_TRUE(renderer.ok()) << renderer.message();
+    test::Offscreen rig = test::offscreen(*context, size, size);
+    ASSERT_TRUE(rig.renderer);
     for (Mode mode : {Mode::trilinear, Mode::pseudo_tricubic, Mode::tricubic}) {
         BuildParams params;
         params.mode = mode;
@@ -406,7 +398,7 @@ TEST(Gpu, CrossingClearLeavesChangesNoHit) {
                 options.stats = true;
                 options.cross_clear_leaves = cross == 1;
                 Camera camera = orbit_camera(*parse_orbit("orbit:30,20,1.6"), adf.bbox_min, adf.bbox_max);
-                auto frame = renderer.value()->render(gpu_adf, camera, options);
+                auto frame = rig.renderer->render(gpu_adf, camera, options);
                 ASSERT_TRUE(frame.ok()) << frame.message();
                 frames[cross] = std::move(frame.value());
                 if (epsilon < 1e-4f)
@@ -436,7 +428,8 @@ TEST(Gpu, CrossingClearLeavesChangesNoHit) {
         }
         destroy_gpu_adf(*context, gpu_adf);
     }
-    renderer.value().reset();
+    rig.renderer.reset();
+    rig.tracer.reset();
     test::expect_validation_clean(*context);
 }
 

@@ -78,11 +78,12 @@ struct Pass {
 };
 
 // The pass set up on a validated context, the depth (and, if given, normals) uploaded.
-void set_up(Pass& pass, const Ground& g, const std::vector<glm::vec4>* normals = nullptr) {
+void set_up(Pass& pass, const Ground& g, const std::vector<glm::vec4>* normals = nullptr,
+            CornerPath corners = CornerPath::hash) {
     pass.context = test::validated_context();
     ASSERT_TRUE(pass.context);
     Context& context = *pass.context;
-    auto gpu = upload_adf(context, g.adf);
+    auto gpu = upload_adf(context, g.adf, corners);
     ASSERT_TRUE(gpu.ok()) << gpu.message();
     pass.gpu = *gpu;
     auto depth = create_image(context, VK_IMAGE_TYPE_2D, VK_FORMAT_R32_SFLOAT, {kSize, kSize, 1},
@@ -265,6 +266,24 @@ TEST(HostLighting, EveryInstanceCastsItsShadow) {
     EXPECT_GT(darker, 50u);
     EXPECT_EQ(lighter, 0u) << "another instance only takes light away";
     test::expect_validation_clean(*pass.context);
+}
+
+// The corners read from the hash or from the 3D image of bricks are the same words, so the
+// factors are the same bytes on both paths.
+TEST(HostLighting, BothCornerPathsGiveTheSameFactors) {
+    const Ground g = make_ground();
+    HostLightingOptions options;
+    options.light_direction = kLight;
+    const TraceInstance instance{0, g.model, 7, glm::vec3(1.0f)};
+    std::vector<std::uint8_t> light[2];
+    for (CornerPath path : {CornerPath::hash, CornerPath::image}) {
+        Pass pass;
+        ASSERT_NO_FATAL_FAILURE(set_up(pass, g, nullptr, path));
+        light[std::size_t(path)] = run(pass, g, options, std::span(&instance, 1));
+        test::expect_validation_clean(*pass.context);
+    }
+    ASSERT_FALSE(light[0].empty());
+    EXPECT_EQ(light[0], light[1]);
 }
 
 TEST(HostLighting, RefusesBadInput) {
