@@ -31,6 +31,7 @@ add_library(vkadf_gpu STATIC
   src/gpu/tracer.cpp
   src/gpu/probe.cpp
   src/gpu/host_lighting.cpp
+  src/gpu/instance_buffers.cpp
   src/gpu/query.cpp
   src/gpu/query_reference.cpp
 )

@@ -51,6 +51,9 @@ struct HostLightingTargets {
     TraceTarget output;
 };
 
+// The tracer's own penumbra sharpness (shaders/layout.h: SOFT_SHADOW_SHARPNESS).
+inline constexpr float kSoftShadowSharpness = 16.0f;
+
 struct HostLightingOptions {
     bool soft_shadows = true;
     bool ambient_occlusion = true;
@@ -58,7 +61,7 @@ struct HostLightingOptions {
     glm::vec3 light_direction{0.4f, 1.0f, 0.6f};
     // Penumbra sharpness k (Quilez's min of k distance / way): the tracer's own is
     // kSoftShadowSharpness; larger is harder (the hard-shadow limit as k grows).
-    float shadow_sharpness = 16.0f;
+    float shadow_sharpness = kSoftShadowSharpness;
     // World units over which occlusion is gathered along the normal; 0: 5% of the largest
     // instance's root cube, the tracer's own radius on a single ADF.
     float occlusion_radius = 0.0f;
@@ -66,7 +69,6 @@ struct HostLightingOptions {
     // make it start inside an instance it touches; 0: 1% of the occlusion radius.
     float shadow_offset = 0.0f;
 };
-inline constexpr float kSoftShadowSharpness = 16.0f;
 Result<void> validate(const HostLightingOptions& options);
 
 // A descriptor set tying one GpuAdf to one set of host images, and the buffers record() writes

@@ -3,11 +3,11 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
-#include <tuple>
 #include <vector>
 
 #include "gpu/context_internal.h"
 #include "gpu/frame_plan.h"
+#include "gpu/instance_buffers.h"
 #include "gpu/pipeline.h"
 #include "gpu/resources.h"
 #include "host_light_comp.h"
@@ -127,12 +127,7 @@ Result<HostLightingBinding> HostLighting::bind(const GpuAdf& adf, const HostLigh
     if (targets.width == 0 || targets.height == 0 || targets.width > kMaxImageSide || targets.height > kMaxImageSide)
         return Error{"host lighting images must be 1.." + std::to_string(kMaxImageSide) + " pixels on each side",
                      ErrorKind::invalid_argument};
-    const std::uint32_t max_texels = context.properties().limits.maxTexelBufferElements;
-    const std::uint64_t most_instances = std::min<std::uint64_t>(L::MAX_INSTANCES, max_texels / L::INSTANCE_TEXELS);
-    if (max_instances < 1 || max_instances > most_instances)
-        return Error{"a host-lighting binding holds 1.." + std::to_string(most_instances) +
-                         " instances on this device, not " + std::to_string(max_instances),
-                     ErrorKind::limit};
+    if (Result<void> s = check_max_instances(context, max_instances, "a host-lighting binding"); !s) return s.error();
     if (impl_->live.size() >= impl_->max_bindings)
         return Error{"all " + std::to_string(impl_->max_bindings) +
                          " host-lighting bindings are in use: unbind one, or create the pass with more",
@@ -154,17 +149,8 @@ Result<HostLightingBinding> HostLighting::bind(const GpuAdf& adf, const HostLigh
         impl_->free(b);
         return e;
     };
-    for (auto [buffer, bytes, what] :
-         {std::tuple{&b.instances, VkDeviceSize(max_instances) * L::INSTANCE_TEXELS * 16, "host-lighting instances"},
-          std::tuple{&b.bvh, VkDeviceSize(2 * max_instances - 1) * L::BVH_NODE_TEXELS * 16, "host-lighting BVH"}}) {
-        auto made =
-            create_buffer(context, bytes, VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT,
-                          VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT, what);
-        if (!made) return fail(made.error());
-        *buffer = *made;
-        if (Result<void> s = create_texel_view(context, *buffer, VK_FORMAT_R32G32B32A32_UINT, what); !s)
-            return fail(s.error());
-    }
+    if (Result<void> s = create_instance_buffers(context, max_instances, b.instances, b.bvh, "host-lighting"); !s)
+        return fail(s.error());
     VkImageView normal = targets.normal;
     VkImageLayout normal_layout = targets.normal_layout;
     if (!normal) {

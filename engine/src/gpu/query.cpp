@@ -7,6 +7,7 @@
 
 #include "gpu/context_internal.h"
 #include "gpu/frame_plan.h"
+#include "gpu/instance_buffers.h"
 #include "gpu/pipeline.h"
 #include "gpu/resources.h"
 #include "query_comp.h"
@@ -136,12 +137,7 @@ Result<QueryBinding> Query::bind(const GpuAdf& adf, const QueryBuffers& buffers,
                              "): query in batches of at most " + std::to_string(range / kQueryPointBytes) + " points",
                          ErrorKind::limit};
     }
-    const std::uint32_t max_texels = context.properties().limits.maxTexelBufferElements;
-    const std::uint64_t most_instances = std::min<std::uint64_t>(L::MAX_INSTANCES, max_texels / L::INSTANCE_TEXELS);
-    if (max_instances < 1 || max_instances > most_instances)
-        return Error{"a query binding holds 1.." + std::to_string(most_instances) + " instances on this device, not " +
-                         std::to_string(max_instances),
-                     ErrorKind::limit};
+    if (Result<void> s = check_max_instances(context, max_instances, "a query binding"); !s) return s.error();
     if (impl_->live.size() >= impl_->max_bindings)
         return Error{"all " + std::to_string(impl_->max_bindings) +
                          " query bindings of this query are in use: unbind the ones no longer needed, or create the "
@@ -157,24 +153,8 @@ Result<QueryBinding> Query::bind(const GpuAdf& adf, const QueryBuffers& buffers,
         for (GpuBuffer* buffer : {&binding.instances, &binding.bvh}) destroy_buffer(context, *buffer);
     };
     // The instance records and BVH, as the tracer's binding holds them (record() writes them).
-    for (auto [buffer, bytes, what] :
-         {std::tuple{&binding.instances, VkDeviceSize(max_instances) * L::INSTANCE_TEXELS * 16,
-                     "query instance buffer"},
-          std::tuple{&binding.bvh, VkDeviceSize(2 * max_instances - 1) * L::BVH_NODE_TEXELS * 16,
-                     "query instance BVH buffer"}}) {
-        auto made =
-            create_buffer(context, bytes, VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT,
-                          VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT, what);
-        if (!made) {
-            free_buffers();
-            return made.error();
-        }
-        *buffer = *made;
-        if (Result<void> s = create_texel_view(context, *buffer, VK_FORMAT_R32G32B32A32_UINT, what); !s) {
-            free_buffers();
-            return s.error();
-        }
-    }
+    if (Result<void> s = create_instance_buffers(context, max_instances, binding.instances, binding.bvh, "query"); !s)
+        return s.error();
     VkDescriptorSetAllocateInfo alloc{};
     alloc.sType = VK_STRUCTURE_TYPE_DESCRIPTOR_SET_ALLOCATE_INFO;
     alloc.descriptorPool = impl_->pool;

@@ -11,6 +11,7 @@
 
 #include "format/gpu_layout.h"
 #include "gpu/frame_plan.h"
+#include "gpu/instance_buffers.h"
 #include "gpu/pipeline.h"
 #include "gpu/context_internal.h"
 #include "gpu/resources.h"
@@ -292,11 +293,7 @@ Result<TraceBinding> Tracer::bind(const GpuAdf& adf, const TraceTargets& targets
                              format_text(f.target.format) + " (TraceTarget::format)",
                          ErrorKind::unsupported};
     const std::uint32_t max_texels = context.properties().limits.maxTexelBufferElements;
-    const std::uint64_t most_instances = std::min<std::uint64_t>(L::MAX_INSTANCES, max_texels / L::INSTANCE_TEXELS);
-    if (max_instances < 1 || max_instances > most_instances)
-        return Error{"a trace binding holds 1.." + std::to_string(most_instances) + " instances on this device, not " +
-                         std::to_string(max_instances),
-                     ErrorKind::limit};
+    if (Result<void> s = check_max_instances(context, max_instances, "a trace binding"); !s) return s.error();
     if (std::uint32_t(recording) > std::uint32_t(Recording::replayable))
         return Error{"unknown Recording", ErrorKind::invalid_argument};
     const bool replayable = recording == Recording::replayable;
@@ -380,17 +377,16 @@ Result<TraceBinding> Tracer::bind(const GpuAdf& adf, const TraceTargets& targets
         const char* what;
     };
     const VkBufferUsageFlags texel = VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT;
-    for (const Written& w :
-         {Written{&binding.tiles, &live.tiles_data, tile_count * sizeof(std::uint32_t), VK_FORMAT_R32_UINT, texel,
-                  "tile list buffer"},
-          Written{&binding.instances, &live.instances_data, VkDeviceSize(max_instances) * L::INSTANCE_TEXELS * 16,
-                  VK_FORMAT_R32G32B32A32_UINT, texel, "instance buffer"},
-          Written{&binding.bvh, &live.bvh_data, VkDeviceSize(2 * max_instances - 1) * L::BVH_NODE_TEXELS * 16,
-                  VK_FORMAT_R32G32B32A32_UINT, texel, "instance BVH buffer"},
-          Written{&binding.frame, &live.frame_data, sizeof(L::TraceFrame), VK_FORMAT_UNDEFINED,
-                  VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT, "trace frame buffer"},
-          Written{&binding.indirect, &live.indirect_data, 2 * kIndirectStride, VK_FORMAT_UNDEFINED,
-                  VK_BUFFER_USAGE_INDIRECT_BUFFER_BIT, "trace indirect buffer"}}) {
+    for (const Written& w : {Written{&binding.tiles, &live.tiles_data, tile_count * sizeof(std::uint32_t),
+                                     VK_FORMAT_R32_UINT, texel, "tile list buffer"},
+                             Written{&binding.instances, &live.instances_data, instance_buffer_bytes(max_instances),
+                                     kInstanceTexelFormat, texel, "instance buffer"},
+                             Written{&binding.bvh, &live.bvh_data, bvh_buffer_bytes(max_instances),
+                                     kInstanceTexelFormat, texel, "instance BVH buffer"},
+                             Written{&binding.frame, &live.frame_data, sizeof(L::TraceFrame), VK_FORMAT_UNDEFINED,
+                                     VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT, "trace frame buffer"},
+                             Written{&binding.indirect, &live.indirect_data, 2 * kIndirectStride, VK_FORMAT_UNDEFINED,
+                                     VK_BUFFER_USAGE_INDIRECT_BUFFER_BIT, "trace indirect buffer"}}) {
         if (w.buffer == &binding.indirect && !replayable) continue;  // ordinary frames dispatch directly
         Result<GpuBuffer> buffer = GpuBuffer{};
         if (replayable) {
