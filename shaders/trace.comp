@@ -194,29 +194,24 @@ struct SceneHit {
     vec3 direction; // the ray in the hit instance's root units
 };
 
-// The nearest hit of the world ray eye + s D over all instances: the BVH of their world bounds is
-// walked depth first, each instance the ray enters before the nearest hit so far is traced, and
-// the steps and cells of all of them count against the ray's budget. Bounded: every node is
-// visited at most once.
-SceneHit trace_scene(vec3 D, float x, float y) {
-    SceneHit best;
-    best.hit = miss();
-    best.instance = INSTANCE_MISS;
-    best.visits = 0u;
-    best.t = uintBitsToFloat(0x7F800000u);
-    best.direction = vec3(0.0);
-    const uint instances = floatBitsToUint(params.right.w);
-    const uint max_steps = max_steps_of(params.size.z);
-    const float d_length = length(D);
-    vec3 inv = safe_inverse(D);
-    uint steps = 0u, cells = 0u;
-    uint stack[BVH_MAX_DEPTH];
-    uint top = 0u, node = 0u;
-    for (uint visited = 0u; visited < 2u * instances && instances > 0u; ++visited) {
+// The next instance of the depth-first walk of the BVH (nearer child first) whose box the world ray
+// enters before the nearest hit so far (`best_t`), or false when the walk is over. `node`, `stack`,
+// `top` and `visited` carry the walk from one call to the next; every node is visited at most once.
+// The walk is a loop of its own, apart from the tracing: lavapipe runs 8 rays in lock-step, and
+// a ray that walks nodes while another traces an instance would make the group trace once for
+// each ray's instances in turn; walking first, every ray of the group traces its next instance
+// in the same pass.
+bool next_instance(vec3 inv, float d_length, float best_t, uint instances, inout uint node,
+                   inout uint stack[BVH_MAX_DEPTH], inout uint top, inout uint visited, out uint instance,
+                   out vec2 instance_span) {
+    instance = INSTANCE_MISS;
+    instance_span = vec2(0.0);
+    while (visited < 2u * instances) {
+        ++visited;
         uvec4 lo = texelFetch(bvh_texels, int(BVH_NODE_TEXELS * node));
         uvec4 hi = texelFetch(bvh_texels, int(BVH_NODE_TEXELS * node + 1u));
         vec2 span = box_span(uintBitsToFloat(lo.xyz), uintBitsToFloat(hi.xyz), inv);
-        bool enters = span.x * d_length < best.t;
+        bool enters = span.x * d_length < best_t;
         if (enters && hi.w != BVH_LEAF && top < BVH_MAX_DEPTH) {
             // The nearer child first: once it holds a hit, the farther one (tested again when it
             // comes off the stack) is passed over where it starts beyond that hit.
@@ -230,32 +225,61 @@ SceneHit trace_scene(vec3 D, float x, float y) {
             node = right_first ? right : left;
             continue;
         }
-        if (enters && hi.w == BVH_LEAF && steps < max_steps) {
-            uint i = lo.w;
-            ++best.visits;
-            select_instance_adf(i);
-            float world_per_root;
-            vec3 d = instance_ray(i, x, y, D, world_per_root);
-            // Of several instances, each is traced only within its box of occupied cells (no hit
-            // lies outside it), not across its whole root cube; one instance is traced from its
-            // root cube's face, as a single ADF always was.
-            float t_start = 0.0, t_limit = best.t / world_per_root;  // +inf until something is hit
-            if (instances > 1u) {
-                t_start = max(span.x * d_length / world_per_root - 1e-4, 0.0);
-                t_limit = min(t_limit, span.y * d_length / world_per_root + 1e-4);
-            }
-            Hit h = trace(instance_vec4(i, 0u).xyz, d, t_start, t_limit, max_steps - steps);
-            steps += h.steps;
-            cells += h.cells;
-            if (h.hit && h.t * world_per_root < best.t) {
-                best.hit = h;
-                best.instance = i;
-                best.t = h.t * world_per_root;
-                best.direction = d;
-            }
+        bool found = enters && hi.w == BVH_LEAF;
+        if (found) {
+            instance = lo.w;
+            instance_span = span;
         }
-        if (top == 0u) break;
-        node = stack[--top];
+        if (top == 0u) {
+            visited = 2u * instances;  // the walk is over
+        } else {
+            node = stack[--top];
+        }
+        if (found) return true;
+    }
+    return false;
+}
+
+// The nearest hit of the world ray eye + s D over all instances: each instance the BVH walk finds
+// (next_instance) is traced, and the steps and cells of all of them count against the ray's
+// budget.
+SceneHit trace_scene(vec3 D, float x, float y) {
+    SceneHit best;
+    best.hit = miss();
+    best.instance = INSTANCE_MISS;
+    best.visits = 0u;
+    best.t = uintBitsToFloat(0x7F800000u);
+    best.direction = vec3(0.0);
+    const uint instances = floatBitsToUint(params.right.w);
+    const uint max_steps = max_steps_of(params.size.z);
+    const float d_length = length(D);
+    vec3 inv = safe_inverse(D);
+    uint steps = 0u, cells = 0u;
+    uint stack[BVH_MAX_DEPTH];
+    uint top = 0u, node = 0u, visited = 0u, i;
+    vec2 span;
+    while (steps < max_steps && next_instance(inv, d_length, best.t, instances, node, stack, top, visited, i, span)) {
+        ++best.visits;
+        select_instance_adf(i);
+        float world_per_root;
+        vec3 d = instance_ray(i, x, y, D, world_per_root);
+        // Of several instances, each is traced only within its box of occupied cells (no hit
+        // lies outside it), not across its whole root cube; one instance is traced from its
+        // root cube's face, as a single ADF always was.
+        float t_start = 0.0, t_limit = best.t / world_per_root;  // +inf until something is hit
+        if (instances > 1u) {
+            t_start = max(span.x * d_length / world_per_root - 1e-4, 0.0);
+            t_limit = min(t_limit, span.y * d_length / world_per_root + 1e-4);
+        }
+        Hit h = trace(instance_vec4(i, 0u).xyz, d, t_start, t_limit, max_steps - steps);
+        steps += h.steps;
+        cells += h.cells;
+        if (h.hit && h.t * world_per_root < best.t) {
+            best.hit = h;
+            best.instance = i;
+            best.t = h.t * world_per_root;
+            best.direction = d;
+        }
     }
     best.hit.steps = steps;
     best.hit.cells = cells;

@@ -38,6 +38,7 @@ RayStats ray_stats(const Frame& frame) {
         r.cells += cells;
         r.hit_steps += hit ? steps[p] : 0.0;
         r.hit_cells += hit ? cells : 0.0;
+        if (p < frame.instance.size()) r.instances_entered += layout::instance_target_visits(frame.instance[p]);
     }
     if (!steps.empty()) {
         r.steps_max = std::uint32_t(*std::max_element(steps.begin(), steps.end()));

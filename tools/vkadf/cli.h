@@ -55,10 +55,12 @@ struct LoadedAdf {
 Result<LoadedAdf> load_or_build(const std::string& path, const options::MeshBuild& build, bool progress);
 
 // Sphere-tracing steps and cells per ray from a frame's statistics target (layout.h:
-// layout::stats_steps / stats_cells), over all rays and over the rays that hit.
+// layout::stats_steps / stats_cells), over all rays and over the rays that hit; the instances
+// each ray entered from the instance target (layout::instance_target_visits).
 struct RayStats {
     double rays = 0, hits = 0;
     double steps = 0, cells = 0, hit_steps = 0, hit_cells = 0;  // sums
+    double instances_entered = 0;                               // sum, from the instance target where the frame has one
     std::uint32_t steps_max = 0;
     double steps_p99 = 0, steps_p999 = 0;
 };

@@ -149,7 +149,7 @@ int run_bench(const BenchOptions& o) {
         GpuAdf gpu;
         std::unique_ptr<OffscreenRenderer> renderer;
         std::vector<double> gpu_ms, wall_ms, record_ms, update_ms, traced_ms, misses_ms;
-        double steps_sum = 0.0, cells_sum = 0.0, steps_max = 0.0, hits = 0.0, rays = 0.0;
+        double steps_sum = 0.0, cells_sum = 0.0, steps_max = 0.0, hits = 0.0, rays = 0.0, entered_sum = 0.0;
     };
     std::vector<Run> runs(inputs.size());
     auto release = [&] {
@@ -198,6 +198,7 @@ int run_bench(const BenchOptions& o) {
             cameras.push_back(orbit_camera(orbit, lo, hi, float(fov)));
             TraceOptions& option = options[k];
             option.stats = true;
+            option.instance = inputs[k].scene != nullptr;  // the instances each ray entered
             option.max_steps = o.trace.max_steps;
             option.hit_epsilon = o.trace.hit_epsilon;
             option.soft_shadows = inputs[k].effects;
@@ -216,8 +217,10 @@ int run_bench(const BenchOptions& o) {
             run.cells_sum += stats.cells;
             run.steps_max = std::max(run.steps_max, double(stats.steps_max));
             run.hits += stats.hits;
+            run.entered_sum += stats.instances_entered;
             run.rays += pixels;
             option.stats = false;
+            option.instance = false;
             option.depth = false;
             option.normal = false;
         }
@@ -308,6 +311,7 @@ int run_bench(const BenchOptions& o) {
         j["max_steps"] = run.steps_max;
         j["mean_cells"] = run.cells_sum / rays;
         j["hit_fraction"] = run.hits / rays;
+        if (inputs[k].scene) j["mean_instances_entered"] = run.entered_sum / rays;
         j["ratio_to_first"] = median / first_median;
         if (loaded.built) {
             j["build_seconds"] = loaded.stats.seconds;
