@@ -410,7 +410,7 @@ VKADF_FN uint view_of(uint steps_and_view) { return steps_and_view >> 16u; }
 // per instance (INSTANCE_TEXELS uvec4 texels) and a BVH over the instances' world bounds; the
 // tracer walks the BVH with the world ray and traces each instance the ray enters, in that
 // ADF's root units, keeping the nearest hit.
-VKADF_CONST INSTANCE_TEXELS = 14u;
+VKADF_CONST INSTANCE_TEXELS = 16u;
 VKADF_CONST MAX_INSTANCES = (1u << 24) - 1u;  // instance indices fit the instance target's 24 bits
 // InstanceRecord texels (floats as uint bits where marked f):
 //  0 eye       f xyz: the ray origin in the ADF's root units; w: flags (INSTANCE_*)
@@ -431,6 +431,8 @@ VKADF_CONST MAX_INSTANCES = (1u << 24) - 1u;  // instance indices fit the instan
 // 11..13 world_to_root  f rows 0..2 of the world-to-root affine map (xyz linear, w translation):
 //                 what effects and queries from a world point need (shadows, occlusion between
 //                 instances)
+// 14 occupied_min f xyz: the ADF's box of occupied cells (GpuAdfInfo), root units: every hit lies
+// 15 occupied_max f xyz  inside it, and it is tighter than the world box a rotation makes of it
 VKADF_CONST INSTANCE_SIMILARITY = 1u;  // a rotation, translation and uniform scale: shaded in root units
 
 // The BVH: BVH_NODE_TEXELS uvec4 texels per node, depth first, node 0 the root:

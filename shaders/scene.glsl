@@ -21,6 +21,29 @@ float cell_exit(Leaf leaf, vec3 o, vec3 inv) {
     return min(min(cf.x, cf.y), cf.z);
 }
 
+// The leaf at o + t d, where t lies just past `leaf`'s exit (cell_exit plus a nudge). Where the
+// ray meets a face at a grazing angle, rounding can lose the nudge, so that the point falls back
+// inside `leaf`, or put the exit computed for the leaf the ray is in behind the point itself
+// (`behind`): the walk would then find the same leaves again and again without moving on.
+// Only then is the point moved across the exit face, half a finest cell beyond it, so that
+// every other walk stays exactly as it was.
+Leaf next_leaf(Leaf leaf, vec3 o, vec3 d, vec3 inv, float t, bool behind) {
+    vec3 p = o + t * d;
+    if (!behind) {
+        Leaf next = find_leaf(p);
+        if (next.level != leaf.level || next.cell != leaf.cell) return next;
+    }
+    const float finest_half = 0.5 / float(1u << MAX_LEVEL);
+    vec3 cell_min = leaf.origin * leaf.size;
+    vec3 ca = (cell_min - o) * inv, cb = (cell_min + vec3(leaf.size) - o) * inv;
+    vec3 cf = max(ca, cb);
+    vec3 beyond = mix(cell_min - finest_half, cell_min + vec3(leaf.size) + finest_half, greaterThan(d, vec3(0.0)));
+    if (cf.x <= cf.y && cf.x <= cf.z) p.x = beyond.x;
+    else if (cf.y <= cf.z) p.y = beyond.y;
+    else p.z = beyond.z;
+    return find_leaf(p);
+}
+
 // The reconstruction's value at a point (root units), with a full descent.
 // Outside the root cube it goes on as the value at the nearest boundary point plus the way there
 // (exact straight out from the boundary, where occlusion samples near it go).
@@ -42,19 +65,21 @@ float soft_shadow(vec3 p, vec3 l, float start, float k) {
     // The leaf and its corners are kept while the steps stay inside it, as in trace().
     Leaf leaf = find_leaf(p + t * l);
     float t_exit = cell_exit(leaf, p, inv);
-    bool loaded = false;
+    bool loaded = false, behind = false;
     ValueCell cell;
     for (int i = 0; i < 64 && t < t_leave; ++i) {
         vec3 q = p + t * l;
         if (t >= t_exit) {
-            leaf = find_leaf(q);
+            leaf = next_leaf(leaf, p, l, inv, t, behind);
             t_exit = cell_exit(leaf, p, inv);
             loaded = false;
         }
         if (leaf.type == KIND_EMPTY) {
-            t = t_exit + 1e-6;
+            behind = t_exit < t;  // only by rounding (see next_leaf)
+            t = max(t_exit, t) + 1e-6;
             continue;
         }
+        behind = false;
         if (!loaded) {
             cell = value_cell(load_cell(leaf), leaf.size);
             loaded = true;

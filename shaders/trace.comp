@@ -114,9 +114,11 @@ Hit trace(vec3 o, vec3 d, float t_start, float t_limit, uint max_steps) {
     uint crossed = 0u;
     for (uint iteration = 0u; iteration < 4u * max_steps && h.steps < max_steps; ++iteration) {
         for (; crossed < 4u * max_steps && (leaf.type == KIND_EMPTY || leaf.type == crossed_kind); ++crossed) {
-            t = cell_exit(leaf, o, inv) + nudge;
+            float t_exit = cell_exit(leaf, o, inv);
+            bool behind = t_exit < t;  // only by rounding: the point is in the leaf
+            t = max(t_exit, t) + nudge;
             if (t > t_leave) return h;
-            leaf = find_leaf(o + t * d);
+            leaf = next_leaf(leaf, o, d, inv, t, behind);
             h.cells++;
         }
         if (leaf.type == KIND_EMPTY || leaf.type == crossed_kind) return h;
@@ -148,7 +150,7 @@ Hit trace(vec3 o, vec3 d, float t_start, float t_limit, uint max_steps) {
         if (h.hit) break;
         t = max(t, t_exit) + nudge;
         if (t > t_leave) break;
-        leaf = find_leaf(o + t * d);
+        leaf = next_leaf(leaf, o, d, inv, t, false);
         h.cells++;
     }
     if (!h.hit) return h;
@@ -259,19 +261,27 @@ SceneHit trace_scene(vec3 D, float x, float y) {
     uint top = 0u, node = 0u, visited = 0u, i;
     vec2 span;
     while (steps < max_steps && next_instance(inv, d_length, best.t, instances, node, stack, top, visited, i, span)) {
-        ++best.visits;
-        select_instance_adf(i);
         float world_per_root;
         vec3 d = instance_ray(i, x, y, D, world_per_root);
+        vec3 o = instance_vec4(i, 0u).xyz;
         // Of several instances, each is traced only within its box of occupied cells (no hit
         // lies outside it), not across its whole root cube; one instance is traced from its
-        // root cube's face, as a single ADF always was.
+        // root cube's face, as a single ADF always was. The box in root units is tighter than
+        // the world box the BVH holds where the instance is rotated: a ray that misses it is
+        // not traced at all.
         float t_start = 0.0, t_limit = best.t / world_per_root;  // +inf until something is hit
         if (instances > 1u) {
             t_start = max(span.x * d_length / world_per_root - 1e-4, 0.0);
             t_limit = min(t_limit, span.y * d_length / world_per_root + 1e-4);
+            vec3 inv_d = safe_inverse(d);
+            vec3 ta = (instance_vec4(i, 14u).xyz - 1e-4 - o) * inv_d, tb = (instance_vec4(i, 15u).xyz + 1e-4 - o) * inv_d;
+            vec3 tn = min(ta, tb), tf = max(ta, tb);
+            t_limit = min(t_limit, min(min(tf.x, tf.y), tf.z));
+            if (max(max(max(tn.x, tn.y), tn.z), t_start) > t_limit) continue;
         }
-        Hit h = trace(instance_vec4(i, 0u).xyz, d, t_start, t_limit, max_steps - steps);
+        ++best.visits;
+        select_instance_adf(i);
+        Hit h = trace(o, d, t_start, t_limit, max_steps - steps);
         steps += h.steps;
         cells += h.cells;
         if (h.hit && h.t * world_per_root < best.t) {

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstring>
 #include <deque>
+#include <limits>
 #include <random>
 
 #include <glm/gtc/matrix_transform.hpp>
@@ -117,6 +118,23 @@ glm::dmat4 place(glm::dvec3 at, double angle, glm::dvec3 axis, double scale) {
     return glm::scale(m, glm::dvec3(scale));
 }
 
+// Twelve instances of ADF 0 in a grid, each turned and scaled at random, some placed through a
+// parent transform.
+std::vector<TraceInstance> twelve_turned_instances() {
+    std::mt19937 random(17);
+    std::uniform_real_distribution<double> unit(0.0, 1.0);
+    const glm::dmat4 parent = place({3.0, -1.0, 2.0}, 0.4, {0.2, 1.0, 0.1}, 1.5);
+    std::vector<TraceInstance> instances;
+    for (int i = 0; i < 12; ++i) {
+        const glm::dvec3 at(12.0 * (i % 4), 0.0, 12.0 * (i / 4));
+        glm::dmat4 m =
+            place(at, 6.283 * unit(random), {unit(random) - 0.5, 1.0, unit(random) - 0.5}, 0.6 + 0.5 * unit(random));
+        if (i % 3 == 0) m = parent * m;  // a hierarchy: child placed in its parent's frame
+        instances.push_back({0, m, std::uint32_t(100 + i), glm::vec3(1.0f)});
+    }
+    return instances;
+}
+
 }  // namespace
 
 // Each ADF of a GpuAdf reads exactly as it reads uploaded alone: the same frame, bit for bit,
@@ -163,17 +181,7 @@ TEST(Scene, ManyInstancesInOneTraceMatchExactRayCastingOfTheFlattenedScene) {
     const FrameComparison alone = against_exact(*gpu, uploaded, std::span<const TraceInstance>(&single, 1), *mesh,
                                                 orbit_camera({}, adf.bbox_min, adf.bbox_max));
 
-    std::mt19937 random(17);
-    std::uniform_real_distribution<double> unit(0.0, 1.0);
-    const glm::dmat4 parent = place({3.0, -1.0, 2.0}, 0.4, {0.2, 1.0, 0.1}, 1.5);
-    std::vector<TraceInstance> instances;
-    for (int i = 0; i < 12; ++i) {
-        const glm::dvec3 at(12.0 * (i % 4), 0.0, 12.0 * (i / 4));
-        glm::dmat4 m =
-            place(at, 6.283 * unit(random), {unit(random) - 0.5, 1.0, unit(random) - 0.5}, 0.6 + 0.5 * unit(random));
-        if (i % 3 == 0) m = parent * m;  // a hierarchy: child placed in its parent's frame
-        instances.push_back({0, m, std::uint32_t(100 + i), glm::vec3(1.0f)});
-    }
+    const std::vector<TraceInstance> instances = twelve_turned_instances();
     const Mesh world = flatten(*mesh, instances);
     const Camera camera = orbit_camera(*parse_orbit("orbit:20,35,1.1"), world.bbox_min, world.bbox_max);
     const FrameComparison scene = against_exact(*gpu, uploaded, instances, *mesh, camera);
@@ -188,6 +196,50 @@ TEST(Scene, ManyInstancesInOneTraceMatchExactRayCastingOfTheFlattenedScene) {
     EXPECT_LT(scene.hit_miss_disagreement, 1.1e-3);
     EXPECT_LT(scene.depth_error_p99, 4.3e-4);
     EXPECT_LT(scene.normal_angle_mean, 1.3 * alone.normal_angle_mean);
+    test::expect_validation_clean(*gpu->context);
+}
+
+// The walk through an instance's leaves always moves on: a straight line crosses at most
+// 3 x 2^L + 1 cells of a level-L grid, so no ray visits more leaves than that in each instance it
+// enters, however it grazes their faces (where rounding can put the point back inside the leaf it
+// is leaving, or a leaf's exit behind the point). Turned instances make such grazing rays.
+TEST(Scene, NoRayVisitsMoreLeavesOfAnInstanceThanAStraightLineCrosses) {
+    auto gpu = make_gpu();
+    ASSERT_TRUE(gpu);
+    const int level = 5;
+    const Adf adf = bunny(level);
+    GpuAdf& uploaded = upload(*gpu, std::span<const Adf>(&adf, 1));
+    const std::vector<TraceInstance> instances = twelve_turned_instances();
+    std::size_t entered = 0, most = 0, rays = 0;
+    for (const char* view : {"orbit:20,35,1.1", "orbit:110,15,0.8", "orbit:250,60,1.4"}) {
+        glm::vec3 lo(std::numeric_limits<float>::max()), hi(-std::numeric_limits<float>::max());
+        for (const TraceInstance& instance : instances)
+            for (int c = 0; c < 8; ++c) {
+                const glm::dvec3 corner(c & 1 ? adf.bbox_max.x : adf.bbox_min.x,
+                                        c & 2 ? adf.bbox_max.y : adf.bbox_min.y,
+                                        c & 4 ? adf.bbox_max.z : adf.bbox_min.z);
+                const glm::vec3 p(instance.transform * glm::dvec4(corner, 1.0));
+                lo = glm::min(lo, p);
+                hi = glm::max(hi, p);
+            }
+        const Camera camera = orbit_camera(*parse_orbit(view), lo, hi);
+        TraceOptions options;
+        options.stats = true;
+        options.instance = true;
+        auto frame = gpu->renderer->render(uploaded, trace_camera(camera, kSize, kSize), options, instances);
+        ASSERT_TRUE(frame) << frame.message();
+        for (std::size_t p = 0; p < frame->stats.size(); ++p) {
+            const std::uint32_t visits = layout::instance_target_visits(frame->instance[p]);
+            const std::uint32_t cells = layout::stats_cells(frame->stats[p]);
+            entered += visits > 0;
+            most = std::max<std::size_t>(most, cells);
+            rays += 1;
+            ASSERT_LE(cells, visits * ((3u << level) + 1u))
+                << view << ", pixel " << p << ": " << visits << " instances";
+        }
+    }
+    std::printf("%zu of %zu rays entered an instance; at most %zu leaves on one ray\n", entered, rays, most);
+    EXPECT_GT(entered, rays / 8);
     test::expect_validation_clean(*gpu->context);
 }
 

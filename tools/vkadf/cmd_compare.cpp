@@ -4,6 +4,7 @@
 
 #include "cli.h"
 #include "vkadf/image.h"
+#include "vkadf/scene.h"
 
 namespace vkadf::cli {
 
@@ -39,6 +40,11 @@ int run_compare(const CompareOptions& o) {
             if (!mesh) return fail(mesh.message());
             lo = mesh->bbox_min;
             hi = mesh->bbox_max;
+        } else if (is_scene_file(o.diag_of)) {
+            auto scene = load_scene(o.diag_of);
+            if (!scene) return fail(scene.message());
+            lo = scene->bbox_min;
+            hi = scene->bbox_max;
         } else {
             auto adf = load_adf(o.diag_of);
             if (!adf) return fail(adf.message());
@@ -84,7 +90,7 @@ Command compare_command(CLI::App& vkadf) {
     auto o = std::make_shared<CompareOptions>();
     CLI::App* app =
         add_command(vkadf, "compare", "compare two renders (depth/normal EXR) with the metrics of docs/conventions.md",
-                    "A.depth.exr B.depth.exr --diag D|--diag-of IN.adf|MESH.glb\n"
+                    "A.depth.exr B.depth.exr --diag D|--diag-of IN.adf|SCENE.adf|MESH.glb\n"
                     "                     [--normal-a A.exr --normal-b B.exr]\n"
                     "                     [--json] [--heatmap ERR.png [--heatmap-scale S]]",
                     "Compares render A with reference B (docs/conventions.md): hit/miss disagreement,\n"
@@ -97,7 +103,7 @@ Command compare_command(CLI::App& vkadf) {
             *diagonal, "--diag", o->diag,
             [](const std::string& text) { return options::parse_positive(text, "--diag"); }, "the mesh's bbox diagonal")
             ->type_name("D");
-    diagonal->add_option("--diag-of", o->diag_of, "take the diagonal from an .adf's or a mesh's bbox")
+    diagonal->add_option("--diag-of", o->diag_of, "take the diagonal from an .adf's, a scene file's or a mesh's bbox")
         ->type_name("FILE")
         ->excludes(diag);
     diagonal->require_option(1, 0);

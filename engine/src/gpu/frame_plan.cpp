@@ -238,7 +238,9 @@ Result<FrameInstances> plan_instances(const GpuAdf& adf, const TraceCamera& came
                                                        texel(glm::vec4(instance.colour, least_scale)),
                                                        texel(world_row(0)),
                                                        texel(world_row(1)),
-                                                       texel(world_row(2))};
+                                                       texel(world_row(2)),
+                                                       texel(glm::vec3(info.occupied_min), 0u),
+                                                       texel(glm::vec3(info.occupied_max), 0u)};
         frame.records.insert(frame.records.end(), std::begin(record), std::end(record));
         frame.cameras.push_back(local);
 
