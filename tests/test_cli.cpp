@@ -150,6 +150,19 @@ TEST(Cli, BuildInfoQueryRenderEndToEnd) {
     EXPECT_NE(r.output.find("frame time"), std::string::npos) << r.output;
     EXPECT_GT(fs::file_size(dir + "/b.png"), 1000u);
     EXPECT_TRUE(fs::exists(dir + "/b.exr"));
+
+    // The occlusion view and its metrics, against itself: no difference, some smooth pairs.
+    r = run_vkadf("render " + adf + " --view ao -o " + dir + "/ao.png --depth " + dir + "/ao.exr --size 96x64");
+    ASSERT_EQ(r.status, 0) << r.output;
+    r = run_vkadf("compare " + dir + "/ao.exr " + dir + "/ao.exr --diag-of " + adf + " --occlusion " + dir +
+                  "/ao.png --occlusion-ref " + dir + "/ao.png --json");
+    ASSERT_EQ(r.status, 0) << r.output;
+    const auto occlusion = nlohmann::json::parse(r.output);
+    EXPECT_GT(occlusion["occlusion_hit"].get<int>(), 500);
+    EXPECT_GT(occlusion["occlusion_smooth_pairs"].get<int>(), 500);
+    EXPECT_EQ(occlusion["occlusion_mean_difference"].get<double>(), 0.0);
+    EXPECT_GE(occlusion["occlusion_jump_fraction"].get<double>(), 0.0);
+    EXPECT_LE(occlusion["occlusion_jump_fraction"].get<double>(), 1.0);
 }
 
 TEST(Cli, QueryAgainstTheSharedReference) {

@@ -4,6 +4,7 @@
 // shading multiplies in.
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <random>
 
 #include <glm/gtc/matrix_transform.hpp>
@@ -15,6 +16,7 @@
 #include "support.h"
 #include "vkadf/analytic.h"
 #include "vkadf/camera.h"
+#include "vkadf/image.h"
 #include "vkadf/offscreen.h"
 #include "vkadf/tracer.h"
 
@@ -128,6 +130,33 @@ TEST(Effects, OcclusionFollowsTheExactDistancesAcrossEmptyLeaves) {
     }
     destroy_gpu_adf(*context, gpu_adf);
     test::expect_validation_clean(*context);
+}
+
+// The occlusion metrics (vkadf/image.h, compare_occlusion) on a frame made by hand: two flat
+// blocks at depths far apart (an edge between them), one pixel missed, and a step of 0.5 in the
+// occlusion of the right block. Only the step's pairs on the same block are jumps.
+TEST(Effects, OcclusionMetricsCountJumpsOnSmoothSurfaceOnly) {
+    Frame frame;
+    frame.width = frame.height = 8;
+    std::vector<float> occlusion(64, 1.0f), reference(64, 1.0f);
+    for (int j = 0; j < 8; ++j)
+        for (int i = 0; i < 8; ++i) {
+            frame.depth.push_back(i < 4 ? 10.0f : 20.0f);
+            if (i >= 4 && j < 4) occlusion[std::size_t(j) * 8 + i] = 0.5f;
+        }
+    frame.depth[0] = std::numeric_limits<float>::infinity();
+    auto c = compare_occlusion(frame, occlusion, reference, 40.0);
+    ASSERT_TRUE(c.ok()) << c.message();
+    EXPECT_EQ(c->hit, 63u);
+    // Per block 4 x 3 horizontal and 7 x 4 vertical pairs; the missed pixel takes 2 of them.
+    EXPECT_EQ(c->smooth_pairs, 2u * (24u + 28u) - 2u);
+    EXPECT_DOUBLE_EQ(c->jump_fraction, 4.0 / 102.0);
+    EXPECT_NEAR(c->mean_difference, 16.0 * 0.5 / 63.0, 1e-9);
+    auto without = compare_occlusion(frame, occlusion, {}, 40.0);
+    ASSERT_TRUE(without.ok());
+    EXPECT_TRUE(std::isnan(without->mean_difference));
+    EXPECT_FALSE(compare_occlusion(frame, std::vector<float>(10), reference, 40.0).ok()) << "sizes must agree";
+    EXPECT_FALSE(compare_occlusion(frame, occlusion, reference, 180.0).ok());
 }
 
 // The GPU's distances either side of faces between an empty and a surface leaf: as close as the

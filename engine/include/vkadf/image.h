@@ -30,6 +30,9 @@ Result<void> write_depth_exr(const std::string& path, const Frame& frame);   // 
 Result<void> write_normal_exr(const std::string& path, const Frame& frame);  // "R","G","B"
 Result<Frame> read_depth_exr(const std::string& path);
 Result<Frame> read_normal_exr(const std::string& path);
+// Factors 0..1 (occlusion, shadow) from the first channel of a PNG (8-bit, value / 255, no
+// sRGB curve: `vkadf render --view ao|shadow`, the Embree peer's --ao) or of a one-channel EXR.
+Result<std::vector<float>> read_factor_image(const std::string& path, int& width, int& height);
 
 // The metrics of docs/conventions.md between a result and a reference.
 struct FrameComparison {
@@ -42,6 +45,19 @@ struct FrameComparison {
 };
 // Needs depth planes in both; normals are compared where both frames have them.
 Result<FrameComparison> compare_frames(const Frame& result, const Frame& reference, double diag);
+
+// The occlusion goals of issue 18 (docs/conventions.md, "Occlusion"): how continuous an
+// occlusion image is over smooth surface, and how far it is from a reference's.
+struct OcclusionComparison {
+    std::size_t hit = 0;           // pixels the result hits
+    double mean_difference = 0.0;  // mean |occlusion - reference| over them; NaN without a reference
+    std::size_t smooth_pairs = 0;  // neighbouring hit pixels whose depths differ by < 3 pixel footprints
+    double jump_fraction = 0.0;    // of those, the fraction whose occlusion differs by more than 0.1
+};
+// `result` needs depth; `occlusion` holds its factors, `reference` (empty: none) another's of the
+// same camera; `fov_degrees`: the vertical field of view, which sets a pixel's footprint.
+Result<OcclusionComparison> compare_occlusion(const Frame& result, const std::vector<float>& occlusion,
+                                              const std::vector<float>& reference, double fov_degrees);
 
 // Shades a frame's normals for people to look at: a simple headlight-plus-key light on a
 // neutral material, background grey. Used by the exact renderer and the heat maps.

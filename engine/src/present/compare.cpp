@@ -78,4 +78,43 @@ Result<FrameComparison> compare_frames(const Frame& result, const Frame& referen
     return c;
 }
 
+Result<OcclusionComparison> compare_occlusion(const Frame& result, const std::vector<float>& occlusion,
+                                              const std::vector<float>& reference, double fov_degrees) {
+    const std::size_t pixels = std::size_t(std::max(result.width, 0)) * std::size_t(std::max(result.height, 0));
+    if (pixels == 0 || result.depth.size() != pixels)
+        return Error{"cannot compare occlusion: the frame needs a depth value for each of its pixels"};
+    if (occlusion.size() != pixels || (!reference.empty() && reference.size() != pixels))
+        return Error{"cannot compare occlusion: the images differ in size from the depth (" +
+                     std::to_string(result.width) + "x" + std::to_string(result.height) + ")"};
+    if (!(fov_degrees > 0.0 && fov_degrees < 180.0))
+        return Error{"cannot compare occlusion: the field of view must be between 0 and 180 degrees"};
+    // A pixel's side at depth t, along the view direction's normal plane.
+    const double footprint_per_depth = 2.0 * std::tan(glm::radians(fov_degrees) / 2.0) / double(result.height);
+    OcclusionComparison c;
+    double difference = 0.0;
+    std::size_t jumps = 0;
+    const auto at = [&](int i, int j) { return std::size_t(j) * std::size_t(result.width) + std::size_t(i); };
+    for (int j = 0; j < result.height; ++j)
+        for (int i = 0; i < result.width; ++i) {
+            const std::size_t p = at(i, j);
+            const double t = result.depth[p];
+            if (!is_hit(result.depth[p])) continue;
+            ++c.hit;
+            if (!reference.empty()) difference += std::abs(double(occlusion[p]) - double(reference[p]));
+            // The right and the lower neighbour: every pair of 4-neighbours once.
+            for (const std::size_t q :
+                 {i + 1 < result.width ? at(i + 1, j) : p, j + 1 < result.height ? at(i, j + 1) : p}) {
+                if (q == p || !is_hit(result.depth[q])) continue;
+                const double u = result.depth[q];
+                if (std::abs(t - u) >= 3.0 * footprint_per_depth * std::min(t, u)) continue;  // an edge
+                ++c.smooth_pairs;
+                jumps += std::abs(double(occlusion[p]) - double(occlusion[q])) > 0.1;
+            }
+        }
+    const double none = std::numeric_limits<double>::quiet_NaN();
+    c.mean_difference = reference.empty() || c.hit == 0 ? none : difference / double(c.hit);
+    c.jump_fraction = c.smooth_pairs == 0 ? none : double(jumps) / double(c.smooth_pairs);
+    return c;
+}
+
 }  // namespace vkadf

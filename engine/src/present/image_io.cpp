@@ -151,4 +151,36 @@ Result<Frame> read_normal_exr(const std::string& path) {
     return frame;
 }
 
+Result<std::vector<float>> read_factor_image(const std::string& path, int& width, int& height) {
+    auto in = OIIO::ImageInput::open(path);
+    if (!in) {
+        std::string reason = OIIO::geterror();
+        if (reason.empty()) reason = "cannot open the file";
+        return Error{"cannot read '" + path + "': " + reason, ErrorKind::io};
+    }
+    const OIIO::ImageSpec& spec = in->spec();
+    const bool png = std::string(in->format_name()) == "png";
+    if (!png && !(std::string(in->format_name()) == "openexr" && spec.nchannels == 1))
+        return Error{"'" + path + "' is not a factor image: expected a PNG or a one-channel OpenEXR"};
+    if (spec.deep || spec.depth > 1 || spec.width <= 0 || spec.height <= 0 ||
+        std::size_t(spec.width) * std::size_t(spec.height) > kMaxPixels)
+        return Error{"'" + path + "' is not a flat image of a supported size"};
+    width = spec.width;
+    height = spec.height;
+    const std::size_t pixels = std::size_t(width) * std::size_t(height);
+    std::vector<float> values(pixels);
+    bool ok;
+    if (png) {  // the bytes as they are: a float read would apply no curve either, but round
+        std::vector<std::uint8_t> bytes(pixels);
+        ok = in->read_image(0, 0, 0, 1, OIIO::TypeDesc::UINT8, bytes.data());
+        for (std::size_t p = 0; p < pixels; ++p) values[p] = float(bytes[p]) / 255.0f;
+    } else {
+        ok = in->read_image(0, 0, 0, 1, OIIO::TypeDesc::FLOAT, values.data());
+    }
+    const std::string reason = ok ? std::string() : in->geterror();
+    in->close();
+    if (!ok) return Error{"cannot read '" + path + "': " + reason, ErrorKind::io};
+    return values;
+}
+
 }  // namespace vkadf
