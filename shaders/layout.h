@@ -308,6 +308,12 @@ VKADF_CONST VIEW_SHADOW = 5u;
 // Sharpness k of the soft shadows (Quilez's min of k f / t): the tracer's, and the host-geometry
 // pass's default; larger is harder, towards the hard-shadow limit.
 VKADF_CONSTF SOFT_SHADOW_SHARPNESS = 16.0f;
+// Ambient occlusion (scene.glsl, occlusion_estimate): the axes fixed in the world along which it
+// reads one distance each, and how far out the tracer reads, in root units of the hit instance
+// (the host-geometry pass's default radius, in world units, is this times the largest
+// instance's scale).
+VKADF_CONST OCCLUSION_AXES = 8u;
+VKADF_CONSTF OCCLUSION_RADIUS = 0.05f;
 
 VKADF_CONST TRACE_WORKGROUP_X = 8u;  // lavapipe runs narrower groups ~100x slower
 VKADF_CONST TRACE_WORKGROUP_Y = 8u;
@@ -321,7 +327,7 @@ VKADF_CONST OUTPUT_STATS = 4u;
 VKADF_CONST OUTPUT_HW_DEPTH = 8u;
 // Shading flags, in the same byte as the output flags.
 VKADF_CONST SHADE_SOFT_SHADOWS = 16u;       // shadows of the key light traced through the ADF
-VKADF_CONST SHADE_AMBIENT_OCCLUSION = 32u;  // occlusion from distances along the normal
+VKADF_CONST SHADE_AMBIENT_OCCLUSION = 32u;  // occlusion from distances around the normal
 VKADF_CONST TRACE_CROSS_CLEAR = 64u;        // primary rays cross clear leaves whole (KIND_CLEAR)
 VKADF_CONST OUTPUT_INSTANCE = 512u;         // write the instance target
 VKADF_CONST OUTPUT_LINEAR_COLOUR = 128u;    // colour values linear, not sRGB-encoded

@@ -155,36 +155,67 @@ float others_shadow(vec3 p, vec3 l, float start, uint skip, float result, float 
     return result;
 }
 
-// Ambient occlusion from 5 distances along the normal, in instance i's root units (p, n), and,
-// with `others`, from the other instances at the same points in the world (pw, nw; s: the
-// least world units per root unit of i).
-float ambient_occlusion(uint i, vec3 p, vec3 n, bool others, vec3 pw, vec3 nw, float s) {
-    float occlusion = 0.0, weight = 1.0;
-    for (int k = 0; k < 5; ++k) {
-        float h = 0.004 + 0.05 * float(k) / 4.0;
-        float d = field_value(p + h * n);
-        if (others) {
-            d = min(d, others_distance(pw + (h * s) * nw, i, d * s) / s);
-            select_instance_adf(i);
+// ---- Ambient occlusion ---------------------------------------------------------------------------
+// One estimate for the tracer's instances and the host's geometry, from distances read `radius`
+// out from the surface point in directions fixed in the world: OCCLUSION_AXES axes (the upper
+// half of a spherical Fibonacci set of twice as many points), each taken the way that leaves
+// the surface, so that every point reads the same number of distances. A direction at cosine
+// c to the normal counts as blocked by as much as the distance there falls short of half the
+// way a plane through the point would leave (c radius / 2), up to c; the estimate is 1 less the
+// blocked share of the cosines. A plane gives twice the reach, so the surface's own small relief
+// and the field's error do not darken it, and the reads lie a whole radius off the surface,
+// where the field is smooth. With the directions fixed and each weighted by its cosine, which is
+// 0 where an axis turns round, the estimate changes continuously with the normal: neighbouring
+// pixels differ only as much as their points and normals do (docs/performance-log.md, "The
+// occlusion goals of issue 18").
+
+// The k-th axis, unit: heights evenly spaced in (0, 1), turned by the golden angle.
+vec3 occlusion_axis(uint k) {
+    float z = 1.0 - (float(k) + 0.5) / float(OCCLUSION_AXES);
+    float r = sqrt(max(1.0 - z * z, 0.0)), phi = 2.39996323 * float(k);
+    return vec3(r * cos(phi), r * sin(phi), z);
+}
+
+// The estimate at a point p with unit normal n, in units in which the reads go `radius` far:
+// with `own`, instance i's root units and its field; with `others`, the instances other than i
+// too, at the world point pw (s world units per unit, at least; the directions taken there
+// as they are). Without `own`, p and n are world values, pw = p and s = 1.
+float occlusion_estimate(uint i, bool own, bool others, vec3 p, vec3 n, vec3 pw, float s, float radius) {
+    float blocked = 0.0, cosines = 0.0;
+    for (uint k = 0u; k < OCCLUSION_AXES; ++k) {
+        vec3 w = occlusion_axis(k);
+        vec3 local = own ? normalize(world_to_root_vector(i, w)) : w;
+        float c = dot(n, local);
+        if (c < 0.0) {
+            w = -w;
+            local = -local;
+            c = -c;
         }
-        occlusion += (h - d) * weight;
-        weight *= 0.85;
+        if (!(c > 0.0)) continue;
+        // Only a distance below the plane's half counts, so the walks pass over boxes beyond it.
+        float reach = 0.5 * c * radius;
+        float d = own ? min(field_value(p + radius * local), reach) : reach;
+        if (others) {
+            d = min(d, others_distance(pw + (radius * s) * w, i, d * s) / s);
+            if (own) select_instance_adf(i);
+        }
+        blocked += c * (1.0 - max(d, 0.0) / reach);
+        cosines += c;
     }
-    return clamp(1.0 - 2.5 * occlusion / 0.05, 0.0, 1.0);
+    return cosines > 0.0 ? clamp(1.0 - blocked / cosines, 0.0, 1.0) : 1.0;
+}
+
+// Ambient occlusion at instance i's point p (root units, unit normal n) over OCCLUSION_RADIUS,
+// and, with `others`, from the other instances at the same point in the world (pw; s: the least
+// world units per root unit of i).
+float ambient_occlusion(uint i, vec3 p, vec3 n, bool others, vec3 pw, float s) {
+    return occlusion_estimate(i, true, others, p, n, pw, s, OCCLUSION_RADIUS);
 }
 
 // Ambient occlusion at a world point p (unit normal n) from the instances other than `skip`, for
-// surfaces that are not an instance (the host's geometry): the same 5 distances along the normal
-// as ambient_occlusion(), spread over `radius` world units. Only what lies within each
-// distance occludes, so a walk passes over every box farther than that.
+// surfaces that are not an instance (the host's geometry), over `radius` world units.
 float world_occlusion(vec3 p, vec3 n, float radius, uint skip) {
-    float occlusion = 0.0, weight = 1.0;
-    for (int k = 0; k < 5; ++k) {
-        float h = radius * (0.08 + float(k) / 4.0);
-        occlusion += (h - others_distance(p + h * n, skip, h)) * weight;
-        weight *= 0.85;
-    }
-    return clamp(1.0 - 2.5 * occlusion / radius, 0.0, 1.0);
+    return occlusion_estimate(skip, false, true, p, n, p, 1.0, radius);
 }
 
 // ---- Queries: distance and gradient at world points ---------------------------------------------

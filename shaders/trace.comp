@@ -364,7 +364,7 @@ void main() {
                 select_instance_adf(i);
             }
             if ((shaded && (outputs & SHADE_AMBIENT_OCCLUSION) != 0u) || view == VIEW_OCCLUSION)
-                occlusion = ambient_occlusion(i, hit, h.normal, others, world_hit, normal, s);
+                occlusion = ambient_occlusion(i, hit, h.normal, others, world_hit, s);
         }
         if (view == VIEW_OCCLUSION) colour = vec3(occlusion);
         else if (view == VIEW_SHADOW) colour = vec3(shadow);

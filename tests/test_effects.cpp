@@ -27,10 +27,35 @@ namespace {
 
 constexpr int kSize = 128;
 
-// The shader's occlusion estimate (trace.comp: ambient_occlusion) from any distance function in
-// root units: 5 distances along the normal, each compared with its height.
+// The shader's occlusion estimate (scene.glsl: occlusion_estimate) from any distance function in
+// root units, for an instance whose root units are the world's turned by nothing (a single ADF):
+// along each of the axes fixed in the world, the way that leaves the surface at cosine c, blocked
+// by as much as the distance OCCLUSION_RADIUS out falls short of half the plane's, up to c.
+glm::dvec3 occlusion_axis(unsigned k) {
+    const double z = 1.0 - (double(k) + 0.5) / double(layout::OCCLUSION_AXES);
+    const double r = std::sqrt(std::max(1.0 - z * z, 0.0)), phi = 2.39996323 * double(k);
+    return {r * std::cos(phi), r * std::sin(phi), z};
+}
 template <class Distance>
 double occlusion_estimate(const glm::dvec3& p, const glm::dvec3& n, Distance distance) {
+    const double radius = layout::OCCLUSION_RADIUS;
+    double blocked = 0.0, cosines = 0.0;
+    for (unsigned k = 0; k < layout::OCCLUSION_AXES; ++k) {
+        glm::dvec3 w = occlusion_axis(k);
+        double c = glm::dot(n, w);
+        if (c < 0.0) w = -w, c = -c;
+        if (!(c > 0.0)) continue;
+        const double reach = 0.5 * c * radius;
+        blocked += c * (1.0 - std::clamp(distance(p + radius * w), 0.0, reach) / reach);
+        cosines += c;
+    }
+    return std::clamp(1.0 - blocked / cosines, 0.0, 1.0);
+}
+
+// The estimate the shaders used before (5 distances along the normal from 0.004 root units, at a
+// gain of 50): it followed the bunny's small relief, so its image jumped between neighbours.
+template <class Distance>
+double along_normal_estimate(const glm::dvec3& p, const glm::dvec3& n, Distance distance) {
     double occlusion = 0.0, weight = 1.0;
     for (int i = 0; i < 5; ++i) {
         const double h = 0.004 + 0.05 * double(i) / 4.0;
@@ -93,6 +118,8 @@ TEST(Effects, OcclusionFollowsTheExactDistancesAcrossEmptyLeaves) {
             return leaf.type == layout::FILE_NODE_EMPTY ? 0.5 * double(leaf.size) : clamped_value(local);
         };
         std::vector<double> to_exact, to_reference, old_to_exact;
+        std::vector<float> shown_image(std::size_t(kSize) * kSize, 0.0f), exact_image = shown_image,
+                                                                          along_normal_image = shown_image;
         std::size_t misses_black = 0, misses = 0;
         for (int j = 0; j < kSize; ++j)
             for (int i = 0; i < kSize; ++i) {
@@ -107,7 +134,10 @@ TEST(Effects, OcclusionFollowsTheExactDistancesAcrossEmptyLeaves) {
                                        double(frame->depth[px]) * glm::dvec3(ray_direction(rays, i, j, kSize, kSize));
                 const glm::dvec3 local = (hit - root_min) / root;
                 const glm::dvec3 n = glm::normalize(glm::dvec3(frame->normal[px]));
-                to_exact.push_back(std::abs(shown - occlusion_estimate(local, n, exact)));
+                shown_image[px] = float(shown);
+                exact_image[px] = float(occlusion_estimate(local, n, exact));
+                along_normal_image[px] = float(along_normal_estimate(local, n, exact));
+                to_exact.push_back(std::abs(shown - exact_image[px]));
                 to_reference.push_back(std::abs(shown - occlusion_estimate(local, n, adf_value)));
                 old_to_exact.push_back(
                     std::abs(occlusion_estimate(local, n, old_gpu) - occlusion_estimate(local, n, exact)));
@@ -121,12 +151,67 @@ TEST(Effects, OcclusionFollowsTheExactDistancesAcrossEmptyLeaves) {
             "occlusion, bunny level 7, %zu pixels: |GPU - C++ reference| p99 %.4f; |GPU - exact| median %.4f, "
             "p99 %.4f; the empty-leaf estimate's |old - exact| median %.4f, p99 %.4f\n",
             to_exact.size(), ref_p99, exact_median, exact_p99, old_median, old_p99);
-        // Bounds at about 1.3x what was measured (0.0019; 0.0178 and 0.2127; the old estimate 0.98, 1.0). The estimate's 50x
-        // gain turns the coarse empty leaves' reconstruction error into most of what is left.
+        // Bounds at about 1.3x what was measured (0.0019; 0.0000 and 0.0060; the old reading 0.12, 0.30). Only a
+        // distance below half the plane's counts, so the reconstruction's error rarely shows at all.
         EXPECT_LT(ref_p99, 0.0025);  // 8-bit output, the hit point recomputed from the depth
-        EXPECT_LT(exact_median, 0.024);
-        EXPECT_LT(exact_p99, 0.28);
+        EXPECT_LT(exact_median, 0.002);
+        EXPECT_LT(exact_p99, 0.0085);
         EXPECT_GT(old_p99, 2.5 * exact_p99) << "the test must tell the old estimate apart";
+
+        // Continuous over smooth surface (the goal of issue 18: < 0.5% of the pairs at 512x512, where
+        // neighbours lie 4 times nearer than here): the GPU's image as continuous as the same
+        // estimate from exact distances, and far more than the estimate along the normal.
+        auto gpu_jumps = compare_occlusion(frame.value(), shown_image, exact_image, camera.fov_degrees);
+        auto exact_jumps = compare_occlusion(frame.value(), exact_image, {}, camera.fov_degrees);
+        auto along_jumps = compare_occlusion(frame.value(), along_normal_image, {}, camera.fov_degrees);
+        ASSERT_TRUE(gpu_jumps.ok() && exact_jumps.ok() && along_jumps.ok());
+        std::printf(
+            "depth-continuous neighbours differing by > 0.1 of %zu pairs: GPU %.3f%%, exact distances %.3f%%, "
+            "along the normal from exact distances %.3f%%\n",
+            gpu_jumps->smooth_pairs, 100.0 * gpu_jumps->jump_fraction, 100.0 * exact_jumps->jump_fraction,
+            100.0 * along_jumps->jump_fraction);
+        // Measured 1.98%, 2.10% and 12.3%.
+        EXPECT_GT(gpu_jumps->smooth_pairs, 5000u);
+        EXPECT_LT(gpu_jumps->jump_fraction, exact_jumps->jump_fraction + 0.002);
+        EXPECT_LT(gpu_jumps->jump_fraction, 0.026);
+        EXPECT_GT(along_jumps->jump_fraction, 2.0 * exact_jumps->jump_fraction)
+            << "the test must tell the old estimate apart";
+    }
+    destroy_gpu_adf(*context, gpu_adf);
+    test::expect_validation_clean(*context);
+}
+
+// In the open, 1: on a convex surface every direction's distance is at least the plane's, twice
+// what counts as blocked, so the reconstruction's error does not darken it.
+TEST(Effects, OcclusionIsOneOnAConvexSurface) {
+    auto oracle = make_sphere_oracle(glm::dvec3(0.2, -0.1, 0.3), 0.7);
+    ASSERT_TRUE(oracle.ok());
+    BuildParams params;
+    params.max_level = 6;
+    auto built = build_adf(*oracle.value(), params);
+    ASSERT_TRUE(built.ok());
+    const Adf& adf = built.value();
+    auto context = test::validated_context();
+    ASSERT_TRUE(context);
+    auto gpu = upload_adf(*context, adf);
+    ASSERT_TRUE(gpu.ok()) << gpu.message();
+    GpuAdf gpu_adf = gpu.value();
+    {
+        test::Offscreen rig = test::offscreen(*context, kSize, kSize);
+        ASSERT_TRUE(rig.renderer);
+        TraceOptions options;
+        options.view = View::occlusion;
+        auto frame = rig.renderer->render(gpu_adf, orbit_camera(Orbit{}, adf.bbox_min, adf.bbox_max), options);
+        ASSERT_TRUE(frame.ok()) << frame.message();
+        std::size_t hit = 0, open = 0;
+        for (std::size_t px = 0; px < frame->depth.size(); ++px) {
+            if (!std::isfinite(frame->depth[px])) continue;
+            ++hit;
+            open += frame->colour[4 * px] == 255;
+        }
+        std::printf("occlusion on a sphere: %zu of %zu hit pixels 1\n", open, hit);
+        EXPECT_GT(hit, 3000u);
+        EXPECT_EQ(open, hit);
     }
     destroy_gpu_adf(*context, gpu_adf);
     test::expect_validation_clean(*context);
@@ -279,7 +364,7 @@ TEST_P(InstancesShadowAndOccludeEachOther, AsExactShadowRaysSay) {
                 const std::size_t px = std::size_t(j) * kSize + i;
                 const std::uint32_t id = layout::instance_target_id(shadow_both.instance[px]);
                 const int s_both = shadow_both.colour[4 * px], a_both = ao_both.colour[4 * px];
-                if (id == 2) {  // the sphere: the ground under it occludes its bottom
+                if (id == 2) {  // the sphere: the ground could only darken it
                     ball_occluded += a_both < ao_ball.colour[4 * px] - 25;
                     lighter += a_both > ao_ball.colour[4 * px] + 1;
                     continue;
@@ -313,11 +398,14 @@ TEST_P(InstancesShadowAndOccludeEachOther, AsExactShadowRaysSay) {
         EXPECT_GT(clearly_lit, 1000u);
         EXPECT_GE(double(lit_bright), 0.99 * double(clearly_lit));
         EXPECT_EQ(lighter, 0u) << "another instance can only take light away";
-        // Occlusion reaches 0.054 root units, times the least scale of the instance: a sphere
-        // flattened to 0.15 of its height has the reach of a small one, and the curved gap under
-        // the ball widens past it within a pixel or two of the contact the ball hides.
-        if (ground_height == 5.0) EXPECT_GT(ground_occluded, 960u);  // measured 1,251
-        EXPECT_GT(ball_occluded, 0u);  // measured 2 and 10: the camera sees little of its underside
+        // Occlusion reads OCCLUSION_RADIUS root units out, times the least scale of the instance: a
+        // sphere flattened to 0.15 of its height has the reach of a small one, and the curved gap
+        // under the ball widens past it within a pixel or two of the contact the ball hides. The
+        // ball's own reach is 0.05 of its root side (1.02 x 1.4), 0.071, and the camera sees none
+        // of it nearer the ground than 0.1 (its lowest pixels at y = -0.60, the ground's top at
+        // -0.705): as rays of that length say, the ground darkens none of it.
+        if (ground_height == 5.0) EXPECT_GT(ground_occluded, 700u);  // measured 894
+        EXPECT_EQ(ball_occluded, 0u);
     }
     destroy_gpu_adf(*context, gpu_adf);
     test::expect_validation_clean(*context);

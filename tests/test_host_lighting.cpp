@@ -10,6 +10,7 @@
 
 #include "gpu/context_internal.h"
 #include "gpu/resources.h"
+#include "shaders/layout.h"
 #include "support.h"
 #include "vkadf/distance.h"
 #include "vkadf/host_lighting.h"
@@ -205,7 +206,7 @@ TEST(HostLighting, OccludesNearContactOnlyAndDerivesNormalsFromDepth) {
     }
     ASSERT_EQ(derived.size(), given.size());
     ASSERT_FALSE(derived.empty());
-    const float radius = 0.05f * float(g.adf.root_size);
+    const float radius = vkadf::layout::OCCLUSION_RADIUS * float(g.adf.root_size);
     const glm::vec3 lo = glm::vec3(g.model * glm::dvec4(glm::dvec3(g.adf.bbox_min), 1.0));
     const glm::vec3 hi = glm::vec3(g.model * glm::dvec4(glm::dvec3(g.adf.bbox_max), 1.0));
     std::size_t far = 0, far_open = 0, near = 0, same = 0, plane = 0;

@@ -62,7 +62,7 @@ struct HostLightingOptions {
     // Penumbra sharpness k (Quilez's min of k distance / way): the tracer's own is
     // kSoftShadowSharpness; larger is harder (the hard-shadow limit as k grows).
     float shadow_sharpness = kSoftShadowSharpness;
-    // World units over which occlusion is gathered along the normal; 0: 5% of the largest
+    // World units out from the surface at which occlusion is read; 0: 5% of the largest
     // instance's root cube, the tracer's own radius on a single ADF.
     float occlusion_radius = 0.0f;
     // World units the shadow ray starts off the surface, so that depth quantization does not

@@ -241,11 +241,11 @@ Result<void> HostLighting::record(VkCommandBuffer cmd, const HostLightingBinding
     L::HostLightParams params{};
     for (int c = 0; c < 4; ++c) params.inverse_view_projection[c] = glm::vec4(inverse[c]);
     float radius = options.occlusion_radius;
-    if (radius == 0.0f)  // the tracer's 0.05 root units, of the largest instance
+    if (radius == 0.0f)  // the tracer's radius in root units, of the largest instance
         for (std::size_t i = 0; i < instances.size(); ++i) {
             float world_per_root;
             std::memcpy(&world_per_root, &frame->records[i * L::INSTANCE_TEXELS + 10].w, sizeof world_per_root);
-            radius = std::max(radius, 0.05f * world_per_root);
+            radius = std::max(radius, L::OCCLUSION_RADIUS * world_per_root);
         }
     const float offset = options.shadow_offset > 0.0f ? options.shadow_offset : 0.01f * radius;
     params.light = glm::vec4(glm::normalize(options.light_direction), options.shadow_sharpness);
