@@ -181,10 +181,13 @@ vec3 occlusion_axis(uint k) {
 // too, at the world point pw (s world units per unit, at least; the directions taken there
 // as they are). Without `own`, p and n are world values, pw = p and s = 1.
 float occlusion_estimate(uint i, bool own, bool others, vec3 p, vec3 n, vec3 pw, float s, float radius) {
+    // The linear part of the map to root units (rows 11..13), read once rather than per axis.
+    mat3 to_local = own ? transpose(mat3(instance_vec4(i, 11u).xyz, instance_vec4(i, 12u).xyz, instance_vec4(i, 13u).xyz))
+                        : mat3(1.0);
     float blocked = 0.0, cosines = 0.0;
     for (uint k = 0u; k < OCCLUSION_AXES; ++k) {
         vec3 w = occlusion_axis(k);
-        vec3 local = own ? normalize(world_to_root_vector(i, w)) : w;
+        vec3 local = own ? normalize(to_local * w) : w;
         float c = dot(n, local);
         if (c < 0.0) {
             w = -w;

@@ -96,7 +96,7 @@ TEST(Embed, DepthCompositeOccludesBothWaysWithCleanValidation) {
     EXPECT_GT(p.b, p.r + 30) << plane.dump();
 
     // The host lighting pass put the instances' shadows and contact occlusion on the plane and
-    // the box (measured: 1,787 shadowed and 1,158 occluded pixels of 19,200).
+    // the box (measured: 1,787 shadowed and 1,046 occluded pixels of 19,200).
     const auto& light = report["host_lighting"];
     EXPECT_TRUE(light["on"].get<bool>());
     EXPECT_GE(light["shadowed_pixels"].get<int>(), 1500) << light.dump();

@@ -223,9 +223,10 @@ TEST(TraceApi, ShadowsAndOcclusionDarkenWhereTheKnotCoversItself) {
             brighter += db > da + 1;
         }
         std::printf("knot: %zu pixels darker with shadows and occlusion, %zu brighter\n", darker, brighter);
-        // Measured 207 (1,762 while the occlusion read half an empty leaf's side in empty
-        // leaves, which darkened most of the surface: tests/test_effects.cpp).
-        EXPECT_GT(darker, 160u);
+        // Measured 162 (207 with the occlusion from 5 distances along the normal, which also
+        // darkened the tube's small relief; 1,762 while it read half an empty leaf's side in
+        // empty leaves, which darkened most of the surface: tests/test_effects.cpp).
+        EXPECT_GT(darker, 120u);
         EXPECT_EQ(brighter, 0u);
     }
     destroy_gpu_adf(*context, gpu_adf);
