@@ -236,3 +236,56 @@ TEST(Build, SameAdfOnEveryRun) {
         EXPECT_EQ(again.corner_values, first.corner_values);
     }
 }
+
+// BuildParams::root_min/root_size: root_cube() of the bbox given explicitly builds the same ADF
+// as the default; a larger cube is used as given (plan_scene_build grows each scene mesh's cube
+// so that its finest cell is the merged build's); a cube that does not hold the mesh, or is not
+// finite, is refused.
+TEST(Build, AGivenRootCubeIsUsedAndMustHoldTheMesh) {
+    auto mesh = load_gltf(test::sample_mesh());
+    ASSERT_TRUE(mesh.ok()) << mesh.message();
+    auto oracle = DistanceOracle::create(*mesh, SignMethod::winding_number);
+    ASSERT_TRUE(oracle.ok()) << oracle.message();
+    BuildParams params;
+    params.max_level = 5;
+    auto own = build_adf(**oracle, params);
+    ASSERT_TRUE(own) << own.message();
+    root_cube(mesh->bbox_min, mesh->bbox_max, params.root_min, params.root_size);
+    auto given = build_adf(**oracle, params);
+    ASSERT_TRUE(given) << given.message();
+    EXPECT_EQ(given->root_min, own->root_min);
+    EXPECT_EQ(given->root_size, own->root_size);
+    EXPECT_EQ(given->nodes, own->nodes);
+    EXPECT_EQ(given->leaf_corners, own->leaf_corners);
+    EXPECT_EQ(given->corner_values, own->corner_values);
+
+    const double side = own->root_size;
+    params.root_size = 1.5 * side;
+    params.root_min = own->root_min - glm::dvec3(0.25 * side);
+    auto larger = build_adf(**oracle, params);
+    ASSERT_TRUE(larger) << larger.message();
+    EXPECT_EQ(larger->root_min, params.root_min);
+    EXPECT_EQ(larger->root_size, params.root_size);
+    EXPECT_EQ(larger->bbox_min, own->bbox_min);
+    EXPECT_TRUE(validate(*larger));
+    // The surface is still where the mesh is: its vertices read about 0 (error bound plus the
+    // reconstruction's slack of a coarse level).
+    for (std::size_t v = 0; v < mesh->positions.size(); v += 97) {
+        const double d = sample(*larger, mesh->positions[v]);  // world units
+        EXPECT_LE(std::abs(d), 0.02 * side) << v;
+    }
+
+    params.root_min = own->root_min + glm::dvec3(0.1 * side, 0.0, 0.0);  // the bbox sticks out
+    params.root_size = side;
+    auto shifted = build_adf(**oracle, params);
+    ASSERT_FALSE(shifted);
+    EXPECT_EQ(shifted.error().kind, ErrorKind::invalid_argument);
+    EXPECT_NE(shifted.message().find("root cube"), std::string::npos) << shifted.message();
+    for (double bad : {-1.0, double(NAN), double(INFINITY)}) {
+        params.root_min = own->root_min;
+        params.root_size = bad;
+        auto refused = build_adf(**oracle, params);
+        ASSERT_FALSE(refused) << bad;
+        EXPECT_NE(refused.message().find("root cube"), std::string::npos) << refused.message();
+    }
+}

@@ -22,6 +22,7 @@
 #include "vkadf/image.h"
 #include "vkadf/offscreen.h"
 #include "vkadf/scene.h"
+#include "vkadf/scene_build.h"
 #include "vkadf/tracer.h"
 
 using namespace vkadf;
@@ -286,6 +287,58 @@ TEST(SceneFile, TwoCylinderEngineBuildsOneAdfPerMesh) {
     const auto built = nlohmann::json::parse(r.output);
     EXPECT_EQ(built["adfs"], 29);  // the glTF's 29 meshes, each used by one or more nodes
     EXPECT_EQ(built["instances"], 67);
+}
+
+// Each mesh's root cube is root_cube() of its bbox grown about its centre until its finest cell,
+// placed by its largest stretch, is the merged build's exactly (not up to half of it, which
+// tested nearly every cell of the level above for little: docs/benchmarks.md, "Building a
+// scene's meshes"), with the same world error bound. A mesh placed by the identity alone keeps
+// its own cube, the merged build's: its ADF is the merged one, byte for byte.
+TEST(SceneFile, EachMeshsFinestCellIsTheMergedBuildsExactly) {
+    for (int level : {4, 7}) {
+        auto gltf_scene = load_gltf_scene(gltf("field200.glb"));
+        ASSERT_TRUE(gltf_scene) << gltf_scene.message();
+        BuildParams merged;
+        merged.max_level = level;
+        auto plan = plan_scene_build(gltf_scene.value(), merged);
+        ASSERT_TRUE(plan) << plan.message();
+        ASSERT_EQ(plan->meshes.size(), 5u);
+        for (const SceneMeshPlan& entry : plan->meshes) {
+            const SceneMesh& mesh = gltf_scene->meshes[entry.mesh];
+            glm::dvec3 own_min;
+            double own_size = 0.0;
+            root_cube(mesh.bbox_min, mesh.bbox_max, own_min, own_size);
+            EXPECT_GE(entry.root_size, own_size);
+            EXPECT_LT(entry.root_size, 2.0 * own_size);
+            for (int a = 0; a < 3; ++a)
+                EXPECT_NEAR(entry.root_min[a] + 0.5 * entry.root_size, own_min[a] + 0.5 * own_size, 1e-12 * own_size);
+            EXPECT_EQ(entry.params.root_min, entry.root_min);
+            EXPECT_EQ(entry.params.root_size, entry.root_size);
+            const double finest = entry.world_scale * entry.root_size / double(1u << entry.params.max_level);
+            if (entry.params.max_level == level + entry.level_offset)  // not clamped
+                EXPECT_NEAR(finest, plan->finest_cell, 1e-12 * finest) << entry.gltf_mesh;
+            else
+                EXPECT_LE(finest, plan->finest_cell) << entry.gltf_mesh;
+            const double world_error = entry.params.max_error * entry.world_scale * entry.root_size;
+            EXPECT_NEAR(world_error, merged.max_error * plan->merged_root_size, 1e-12 * world_error);
+        }
+    }
+
+    auto bunny = load_gltf_scene(test::sample_mesh());
+    ASSERT_TRUE(bunny) << bunny.message();
+    bunny->instances.resize(1);
+    bunny->instances[0].transform = glm::dmat4(1.0);
+    auto plan = plan_scene_build(bunny.value(), BuildParams{});
+    ASSERT_TRUE(plan) << plan.message();
+    ASSERT_EQ(plan->meshes.size(), 1u);
+    glm::dvec3 own_min;
+    double own_size = 0.0;
+    const SceneMesh& mesh = bunny->meshes[plan->meshes[0].mesh];
+    root_cube(mesh.bbox_min, mesh.bbox_max, own_min, own_size);
+    EXPECT_EQ(plan->meshes[0].root_min, own_min);
+    EXPECT_EQ(plan->meshes[0].root_size, own_size);
+    EXPECT_EQ(plan->meshes[0].params.max_level, BuildParams{}.max_level);
+    EXPECT_EQ(plan->meshes[0].params.max_error, BuildParams{}.max_error);
 }
 
 // The batch recipe of docs/scaling.md: the meshes built by several processes at once with

@@ -57,6 +57,11 @@ struct BuildParams {
     // The builder estimates its memory before each level and stops with an error past this.
     std::size_t max_memory_bytes = 0;                    // 0: half of physical memory
     std::function<void(const BuildProgress&)> progress;  // called after each level
+    // The root cube, mesh space. root_size 0 (the default): root_cube() of the mesh's bbox.
+    // Another cube must contain the bbox; plan_scene_build() (vkadf/scene_build.h) gives each
+    // mesh of a scene the one whose finest cell is exactly the merged build's.
+    glm::dvec3 root_min{0.0};
+    double root_size = 0.0;
 };
 Result<void> validate(const BuildParams& params);
 

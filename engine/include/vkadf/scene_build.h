@@ -28,7 +28,9 @@ struct SceneMeshPlan {
     double world_scale = 1.0;   // the largest stretch of its instances (world units per mesh unit)
     std::size_t instances = 0;  // how many instances place it
     std::size_t triangles = 0;
-    glm::dvec3 root_min{0.0};  // its root cube, mesh space: root_cube() of its bbox
+    // Its root cube, mesh space (params.root_min, params.root_size too): root_cube() of its
+    // bbox, grown about its centre until its finest cell is the merged build's in world units.
+    glm::dvec3 root_min{0.0};
     double root_size = 1.0;
 };
 
@@ -38,7 +40,7 @@ struct SceneBuildPlan {
     glm::vec3 bbox_min{0.0f};              // world: exactly the merged (flattened) mesh's bbox
     glm::vec3 bbox_max{0.0f};
     double merged_root_size = 1.0;  // the side of the merged build's root cube
-    double finest_cell = 1.0;       // merged_root_size / 2^max_level: what every mesh matches or beats
+    double finest_cell = 1.0;       // merged_root_size / 2^max_level: every mesh's, placed by its largest stretch
     // Meshes without triangles and instances with singular transforms (a glTF idiom for hiding
     // a node) are left out, each with a line here; so are levels clamped to kMaxLevel.
     std::vector<std::string> warnings;

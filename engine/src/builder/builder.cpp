@@ -159,7 +159,12 @@ public:
         adf_.surface = params.surface;
         adf_.bbox_min = mesh.bbox_min;
         adf_.bbox_max = mesh.bbox_max;
-        root_cube(mesh.bbox_min, mesh.bbox_max, adf_.root_min, adf_.root_size);
+        if (params.root_size > 0.0) {
+            adf_.root_min = params.root_min;
+            adf_.root_size = params.root_size;
+        } else {
+            root_cube(mesh.bbox_min, mesh.bbox_max, adf_.root_min, adf_.root_size);
+        }
         grid_levels_ = params.max_level + 2;
         grid_scale_ = 1.0 / double(1 << grid_levels_);
         memory_budget_ = params.max_memory_bytes ? params.max_memory_bytes : physical_memory() / 2;
@@ -596,11 +601,23 @@ Result<void> validate(const BuildParams& params) {
                      std::to_string(kMinLevel) + ".." + std::to_string(kMaxLevel) + " (8 is a good start)"};
     if (!std::isfinite(params.max_error) || !(params.max_error > 0.0) || params.max_error >= 1.0)
         return Error{"max error must be a number in (0, 1), relative to the root cube's side (1e-3 is a good start)"};
+    const bool root_finite = std::isfinite(params.root_size) && std::isfinite(params.root_min.x) &&
+                             std::isfinite(params.root_min.y) && std::isfinite(params.root_min.z);
+    if (!root_finite || params.root_size < 0.0)
+        return Error{"the root cube must be finite, of side 0 (the mesh's own) or more"};
     return success();
 }
 
 Result<Adf> build_adf(const DistanceOracle& oracle, const BuildParams& params, BuildStats* stats) {
     if (Result<void> valid = validate(params); !valid) return valid.error();
+    if (params.root_size > 0.0) {
+        const Mesh& mesh = oracle.mesh();
+        const glm::dvec3 lo = params.root_min, hi = params.root_min + glm::dvec3(params.root_size);
+        for (int a = 0; a < 3; ++a)
+            if (!(lo[a] <= double(mesh.bbox_min[a]) && double(mesh.bbox_max[a]) <= hi[a]))
+                return Error{"the root cube given does not contain the mesh's bounding box",
+                             ErrorKind::invalid_argument};
+    }
     Builder builder(oracle, params);
     return builder.run(stats);
 }

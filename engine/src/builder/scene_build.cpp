@@ -6,7 +6,9 @@
 // over its instances), has a finest world cell s_k r_k / 2^L_k and an error bound e_k s_k r_k. So
 //   L_k = L + ceil(log2(s_k r_k / R))   (the smallest level whose cell is no coarser than R / 2^L)
 //   e_k = e R / (s_k r_k)               (the same world error bound)
-// clamped to the builder's ranges. One mesh placed by the identity gets L and e exactly.
+// clamped to the builder's ranges. Then the cube grows about its centre to r_k = 2^L_k R / (2^L s_k),
+// so the finest world cell is R / 2^L exactly, and e_k follows it. One mesh placed by the identity
+// gets L, e and its own cube exactly.
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -129,8 +131,21 @@ Result<SceneBuildPlan> plan_scene_build(const MeshScene& scene, const BuildParam
             plan.warnings.push_back("mesh " + std::to_string(mesh.gltf_mesh) + " would need level " +
                                     std::to_string(level) + " to match the merged build's finest cell; built at " +
                                     std::to_string(kMaxLevel) + " (lower --max-level, or build it merged)");
+        // The cube grown about its centre (by less than 2x) so that the finest cell, placed by the
+        // largest stretch, is the merged build's exactly, not up to half of it: a finer cell
+        // buys little accuracy and costs the test of nearly every cell a level above it.
+        if (level == entry.params.max_level) {
+            const double matched = plan.finest_cell * double(1u << level) / entry.world_scale;
+            if (matched > entry.root_size) {
+                entry.root_min += glm::dvec3(0.5 * (entry.root_size - matched));
+                entry.root_size = matched;
+            }
+        }
+        entry.params.root_min = entry.root_min;
+        entry.params.root_size = entry.root_size;
         // Below 1 (the builder's range) however small the mesh is in the world.
-        entry.params.max_error = std::min(merged.max_error * ratio, 0.5);
+        entry.params.max_error =
+            std::min(merged.max_error * plan.merged_root_size / (entry.world_scale * entry.root_size), 0.5);
         adf_of[m] = std::int64_t(plan.meshes.size());
         plan.meshes.push_back(std::move(entry));
     }
