@@ -2,7 +2,8 @@
 # NAME=SOURCE[:DEFINE]: the tracer twice, its colour target declared rgba8 (every device) or
 # without a format (devices with shaderStorageImageWriteWithoutFormat: any colour format).
 set(VKADF_SHADERS trace_comp=trace.comp trace_any_colour_comp=trace.comp:COLOUR_WITHOUT_FORMAT probe_comp=probe.comp
-    host_light_comp=host_light.comp query_comp=query.comp)
+    host_light_comp=host_light.comp query_comp=query.comp
+    cull_tiles_comp=cull_tiles.comp)
 set(VKADF_SHADER_HEADERS "")
 set(shader_out "${CMAKE_CURRENT_BINARY_DIR}/spirv")
 file(GLOB VKADF_SHADER_INCLUDES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/*.glsl"

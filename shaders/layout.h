@@ -266,6 +266,12 @@ VKADF_CONST BINDING_INSTANCE_ID = 11u; // trace: storage image r32ui, instance o
 VKADF_CONST BINDING_CORNER_IMAGE = 12u; // trace and probe: sampled 3D image, the corner bricks
                                         // (CORNERS_IMAGE; a 1x1x1 stand-in for the hash path)
 VKADF_CONST BINDING_FRAME = 13u;       // trace: uniform buffer TraceFrame (replayable frames; below)
+// The GPU tile culling of replayable frames (cull_tiles.comp) binds the trace set too: it reads
+// the BVH (10) and writes the tile list, the two VkDispatchIndirectCommand and TraceFrame's
+// tiles.x through these storage views of the binding's own buffers.
+VKADF_CONST BINDING_CULL_TILES = 14u;     // cull: storage buffer uint[], the tile list
+VKADF_CONST BINDING_CULL_INDIRECT = 15u;  // cull: storage buffer uint[], the indirect commands
+VKADF_CONST BINDING_CULL_FRAME = 16u;     // cull: storage buffer TraceFrame
 VKADF_CONST BINDING_PROBE_POINTS = 3u;   // probe: storage buffer vec4 (world xyz)
 VKADF_CONST BINDING_PROBE_RESULTS = 4u;  // probe: storage buffer vec4 (distance, gradient)
 VKADF_CONST BINDING_PROBE_CELLS = 5u;    // probe: storage buffer uvec4 (leaf level, cell position)
@@ -347,8 +353,15 @@ struct TraceParams {
 // buffer: the push constants of an ordinary frame, and where the tile list's parts start.
 struct TraceFrame {
     TraceParams params;  // up.w: 0 (the traced tiles start the list)
-    uvec4 tiles;         // x: traced tiles (the misses start there), y: all tiles
+    uvec4 tiles;         // x: traced tiles (the misses start there), y: all tiles; z: culled on
+                         // the GPU: TRACE_FRAME_CULL to cull, 0 to trace every tile (x is then
+                         // written by cull_tiles.comp)
 };
+VKADF_CONST TRACE_FRAME_CULL = 1u;
+// cull_tiles.comp: one workgroup, which counts the traced tiles and the misses in shared memory.
+VKADF_CONST CULL_WORKGROUP = 256u;
+// Uints from one VkDispatchIndirectCommand of the binding's indirect buffer to the next.
+VKADF_CONST INDIRECT_STRIDE_UINTS = 4u;
 
 // Push constants of probe.comp: reconstruct at a list of world points.
 struct ProbeParams {
@@ -388,6 +401,15 @@ struct QueryParams {
 // of misses after them, and dispatches exactly as many workgroups as each part has entries,
 // so that two dispatches cover any set of tiles whatever its shape.
 VKADF_CONST TILE_Y_SHIFT = 16u;
+// The tile test (frame_plan.cpp's TileProjection on the CPU, cull_tiles.comp on the GPU): a box
+// reaches the tiles of the pixels between its corners' projections through the pinhole, less
+// TILE_MARGIN_BEFORE and plus TILE_MARGIN_AFTER pixels (pixel i covers x in
+// [2 i / W - 1, 2 (i + 1) / W - 1], its centre at i + 0.5), rounded out to whole tiles; none
+// when every corner is behind the eye plane (s <= TILE_IN_FRONT along forward), all when only
+// some are. The GPU computes in float and widens its rectangle by its rounding error.
+VKADF_CONSTF TILE_MARGIN_BEFORE = 1.5f;
+VKADF_CONSTF TILE_MARGIN_AFTER = 0.5f;
+VKADF_CONSTF TILE_IN_FRONT = 1e-9f;
 VKADF_FN uint tile_code(uint x, uint y) { return x | (y << TILE_Y_SHIFT); }
 VKADF_FN uint tile_x(uint code) { return code & ((1u << TILE_Y_SHIFT) - 1u); }
 VKADF_FN uint tile_y(uint code) { return code >> TILE_Y_SHIFT; }

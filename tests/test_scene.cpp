@@ -6,6 +6,7 @@
 #include <cstring>
 #include <deque>
 #include <random>
+#include <set>
 
 #include <glm/gtc/matrix_transform.hpp>
 #include <gtest/gtest.h>
@@ -272,8 +273,9 @@ TEST(Scene, MovingOneInstanceChangesOnlyItsOwnPixels) {
 
 // A command buffer recorded once (record_replayable) and submitted again after write_frame()
 // with a new camera and moved instances renders what record() renders for them, bit for bit,
-// under validation; so does a frame with culling off, and one that culls every tile.
-TEST(Scene, AReplayedCommandBufferRendersWhatRecordRendersForTheNewFrame) {
+// under validation; so does a frame with culling off, and one that culls every tile; with the
+// tiles culled on the GPU (the recorded culling pass) or on the CPU (write_frame).
+void expect_replays_match_record(bool cull_on_gpu) {
     auto gpu = make_gpu();
     ASSERT_TRUE(gpu);
     Context& context = *gpu->context;
@@ -285,6 +287,7 @@ TEST(Scene, AReplayedCommandBufferRendersWhatRecordRendersForTheNewFrame) {
     TraceOptions options;
     options.normal = false;
     options.instance = true;
+    options.cull_tiles_on_gpu = cull_on_gpu;
 
     // The host's targets, a replayable binding, and its command buffer, recorded once.
     std::vector<GpuImage> images;
@@ -367,6 +370,11 @@ TEST(Scene, AReplayedCommandBufferRendersWhatRecordRendersForTheNewFrame) {
     EXPECT_FALSE(
         gpu->tracer->write_frame(*binding, uploaded, trace_camera(first, kSize, kSize), with_effects, instances))
         << "recorded without effects";
+    TraceOptions other_culling = options;
+    other_culling.cull_tiles_on_gpu = !cull_on_gpu;
+    EXPECT_FALSE(
+        gpu->tracer->write_frame(*binding, uploaded, trace_camera(first, kSize, kSize), other_culling, instances))
+        << "recorded with the other culling";
     EXPECT_FALSE(gpu->tracer->record(cmd, *binding, uploaded, trace_camera(first, kSize, kSize), options, instances))
         << "a replayable binding is not for record()";
 
@@ -375,6 +383,124 @@ TEST(Scene, AReplayedCommandBufferRendersWhatRecordRendersForTheNewFrame) {
     gpu->tracer->unbind(*binding);
     destroy_host_buffer(context, *readback);
     for (GpuImage& image : images) destroy_image(context, image);
+    test::expect_validation_clean(context);
+}
+
+TEST(Scene, AReplayedCommandBufferCulledOnTheGpuRendersWhatRecordRenders) { expect_replays_match_record(true); }
+TEST(Scene, AReplayedCommandBufferCulledOnTheCpuRendersWhatRecordRenders) { expect_replays_match_record(false); }
+
+// The GPU's tile culling traces every tile the CPU's would (plan_tiles), over random scenes and
+// cameras (inside boxes, behind, far, sheared instances, images of partial tiles): the tile list
+// it writes holds every tile once, the traced ones first, and the indirect commands count them.
+TEST(Scene, GpuTileCullingNeverDropsATileTheCpuTraces) {
+    auto gpu = make_gpu();
+    ASSERT_TRUE(gpu);
+    Context& context = *gpu->context;
+    const std::vector<Adf> adfs = {bunny(5), sphere(4)};
+    GpuAdf& uploaded = upload(*gpu, adfs);
+    constexpr std::uint32_t kWidth = 100, kHeight = 68, kMaxInstances = 24;  // partial tiles on both sides
+    constexpr std::uint32_t kTiles = ((kWidth + 7) / 8) * ((kHeight + 7) / 8);
+    auto image = create_image(context, VK_IMAGE_TYPE_2D, VK_FORMAT_R8G8B8A8_UNORM, {kWidth, kHeight, 1},
+                              VK_IMAGE_USAGE_STORAGE_BIT, "culling target");
+    ASSERT_TRUE(image) << image.message();
+    TraceTargets targets;
+    targets.width = kWidth;
+    targets.height = kHeight;
+    targets.colour = {image->view, VK_FORMAT_R8G8B8A8_UNORM};
+    auto binding = gpu->tracer->bind(uploaded, targets, kMaxInstances, Recording::replayable);
+    ASSERT_TRUE(binding) << binding.message();
+    TraceOptions options;
+    options.depth = options.normal = false;
+    options.max_steps = 4;  // the tiles are what is tested, not the image
+    auto readback = create_host_buffer(context, (kTiles + 8) * sizeof(std::uint32_t), VK_BUFFER_USAGE_TRANSFER_DST_BIT,
+                                       "culling read-back");
+    ASSERT_TRUE(readback) << readback.message();
+
+    VkCommandPoolCreateInfo pool_info{VK_STRUCTURE_TYPE_COMMAND_POOL_CREATE_INFO, nullptr, 0, context.queue_family()};
+    VkCommandPool pool = VK_NULL_HANDLE;
+    ASSERT_EQ(vkCreateCommandPool(context.device(), &pool_info, nullptr, &pool), VK_SUCCESS);
+    VkCommandBufferAllocateInfo alloc{VK_STRUCTURE_TYPE_COMMAND_BUFFER_ALLOCATE_INFO, nullptr, pool,
+                                      VK_COMMAND_BUFFER_LEVEL_PRIMARY, 1};
+    VkCommandBuffer cmd = VK_NULL_HANDLE;
+    ASSERT_EQ(vkAllocateCommandBuffers(context.device(), &alloc, &cmd), VK_SUCCESS);
+    VkCommandBufferBeginInfo begin{VK_STRUCTURE_TYPE_COMMAND_BUFFER_BEGIN_INFO, nullptr, 0, nullptr};
+    ASSERT_EQ(vkBeginCommandBuffer(cmd, &begin), VK_SUCCESS);
+    // The last replay's image writes and read-back copies come before this one's writes.
+    vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_TRANSFER_BIT, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, 0, 0, nullptr, 0,
+                         nullptr, 0, nullptr);
+    image_barrier(cmd, image->image, {VK_IMAGE_LAYOUT_UNDEFINED, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, 0},
+                  kImageComputeStorageWrite);
+    Result<void> recorded = gpu->tracer->record_replayable(cmd, *binding, uploaded, options);
+    // What the culling pass wrote, copied out: the tile list, then the two indirect commands.
+    for (VkBuffer buffer : {binding->tiles.buffer, binding->indirect.buffer})
+        buffer_barrier(cmd, buffer, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_ACCESS_SHADER_WRITE_BIT,
+                       VK_PIPELINE_STAGE_TRANSFER_BIT, VK_ACCESS_TRANSFER_READ_BIT);
+    const VkBufferCopy tiles_copy{0, 0, kTiles * sizeof(std::uint32_t)};
+    const VkBufferCopy indirect_copy{0, kTiles * sizeof(std::uint32_t), 8 * sizeof(std::uint32_t)};
+    vkCmdCopyBuffer(cmd, binding->tiles.buffer, readback->buffer.buffer, 1, &tiles_copy);
+    vkCmdCopyBuffer(cmd, binding->indirect.buffer, readback->buffer.buffer, 1, &indirect_copy);
+    buffer_barrier(cmd, readback->buffer.buffer, VK_PIPELINE_STAGE_TRANSFER_BIT, VK_ACCESS_TRANSFER_WRITE_BIT,
+                   VK_PIPELINE_STAGE_HOST_BIT, VK_ACCESS_HOST_READ_BIT);
+    ASSERT_EQ(vkEndCommandBuffer(cmd), VK_SUCCESS);
+    ASSERT_TRUE(recorded) << recorded.message();
+    VkFenceCreateInfo fence_info{VK_STRUCTURE_TYPE_FENCE_CREATE_INFO, nullptr, 0};
+    VkFence fence = VK_NULL_HANDLE;
+    ASSERT_EQ(vkCreateFence(context.device(), &fence_info, nullptr, &fence), VK_SUCCESS);
+
+    std::mt19937 random(18);
+    std::uniform_real_distribution<double> unit(-1.0, 1.0);
+    auto point = [&](double radius) { return glm::dvec3(unit(random), unit(random), unit(random)) * radius; };
+    std::size_t cpu_traced = 0, gpu_traced = 0, frames = 0;
+    for (int frame = 0; frame < 40; ++frame) {
+        std::vector<TraceInstance> instances(1 + random() % kMaxInstances);
+        for (std::uint32_t k = 0; k < instances.size(); ++k) {
+            glm::dmat4 m = place(point(12.0), 3.0 * unit(random), point(1.0) + glm::dvec3(0.0, 0.0, 1.5),
+                                 0.5 + 0.4 * (unit(random) + 1.0));
+            if (k % 3 == 1) m = m * glm::scale(glm::dmat4(1.0), glm::dvec3(1.0, 0.3 + unit(random) * 0.2 + 0.5, 1.6));
+            if (k % 5 == 2) m[1][0] += 0.4 * unit(random);  // a shear
+            instances[k] = TraceInstance{k % 2, m, k, glm::vec3(1.0f)};
+        }
+        // Cameras far and near, inside the scene (boxes around and behind the eye), and away.
+        const double distance = frame % 4 == 0 ? 3.0 : (frame % 4 == 1 ? 30.0 : 40.0 + 60.0 * (unit(random) + 1.0));
+        const glm::vec3 eye(point(1.0) * distance / glm::sqrt(3.0));
+        const glm::vec3 target(frame % 7 == 3 ? glm::vec3(eye) * 2.0f : glm::vec3(point(5.0)));
+        const Camera camera{eye, target, {0.0f, 1.0f, 0.0f}, float(15.0 + 35.0 * (unit(random) + 1.0))};
+        const TraceCamera trace = trace_camera(camera, kWidth, kHeight);
+        Result<void> written = gpu->tracer->write_frame(*binding, uploaded, trace, options, instances);
+        ASSERT_TRUE(written) << written.message();
+        VkSubmitInfo submit{VK_STRUCTURE_TYPE_SUBMIT_INFO};
+        submit.commandBufferCount = 1;
+        submit.pCommandBuffers = &cmd;
+        ASSERT_EQ(vkQueueSubmit(context.queue(), 1, &submit, fence), VK_SUCCESS);
+        ASSERT_EQ(vkWaitForFences(context.device(), 1, &fence, VK_TRUE, UINT64_MAX), VK_SUCCESS);
+        ASSERT_EQ(vkResetFences(context.device(), 1, &fence), VK_SUCCESS);
+
+        const auto* words = static_cast<const std::uint32_t*>(readback->mapped);
+        const std::uint32_t* indirect = words + kTiles;
+        const std::uint32_t traced = indirect[0];
+        ASSERT_EQ(traced + indirect[4], kTiles) << "frame " << frame;
+        EXPECT_EQ(indirect[1] * indirect[2] * indirect[5] * indirect[6], 1u);
+        std::set<std::uint32_t> on_gpu(words, words + traced), every(words, words + kTiles);
+        EXPECT_EQ(every.size(), std::size_t(kTiles)) << "each tile once, frame " << frame;
+        auto planned = plan_instances(uploaded, trace, instances);
+        ASSERT_TRUE(planned) << planned.message();
+        const TileList cpu = plan_tiles(kWidth, kHeight, trace, uploaded, instances, *planned, true);
+        for (std::uint32_t k = 0; k < cpu.traced; ++k)
+            EXPECT_TRUE(on_gpu.count(cpu.codes[k])) << "frame " << frame << ": tile (" << layout::tile_x(cpu.codes[k])
+                                                    << ", " << layout::tile_y(cpu.codes[k]) << ") dropped";
+        cpu_traced += cpu.traced;
+        gpu_traced += traced;
+        frames += traced > 0 && traced < kTiles;
+    }
+    std::printf("tiles traced over 40 frames: CPU %zu, GPU %zu of %u each; %zu frames partly culled on the GPU\n",
+                cpu_traced, gpu_traced, kTiles, frames);
+    EXPECT_GT(frames, 5u) << "the random frames should exercise partial culling";
+
+    vkDestroyFence(context.device(), fence, nullptr);
+    vkDestroyCommandPool(context.device(), pool, nullptr);
+    gpu->tracer->unbind(*binding);
+    destroy_host_buffer(context, *readback);
+    destroy_image(context, *image);
     test::expect_validation_clean(context);
 }
 

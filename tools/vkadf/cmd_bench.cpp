@@ -8,6 +8,7 @@
 
 #include <unistd.h>
 
+#include "bench_replay.h"
 #include "cli.h"
 #include "scene.h"
 #include "util/atomic_file.h"
@@ -28,7 +29,7 @@ struct BenchOptions {
     options::CameraOptions camera;
     TraceOptions trace;
     options::MeshBuild build;
-    bool validation = false, effects = false, no_cull = false, no_clear = false;
+    bool validation = false, effects = false, no_cull = false, no_clear = false, replayable = false;
 };
 
 int run_bench(const BenchOptions& o) {
@@ -141,6 +142,29 @@ int run_bench(const BenchOptions& o) {
     const CornerPath device_corners = preferred_corner_path(ctx);
     auto tracer = Tracer::create(ctx);
     if (!tracer) return fail(tracer.message());
+    if (o.replayable) {
+        std::vector<ReplayInput> replays;
+        for (const Input& input : inputs) {
+            ReplayInput r;
+            r.label = input.label;
+            r.adfs = input.scene ? std::span<const Adf>(input.scene->adfs) : std::span<const Adf>(&input.loaded.adf, 1);
+            r.instances = input.scene ? input.instances : std::vector<TraceInstance>{TraceInstance{}};
+            r.bbox_min = input.scene ? input.scene->bbox_min : input.loaded.adf.bbox_min;
+            r.bbox_max = input.scene ? input.scene->bbox_max : input.loaded.adf.bbox_max;
+            replays.push_back(std::move(r));
+        }
+        ReplayBench bench{size, o.frames, o.warmup, o.camera.orbit, float(fov), o.trace};
+        auto results = bench_replayable(ctx, *tracer.value(), replays, bench);
+        if (!results) return fail(results.message());
+        if (!o.json.empty()) {
+            const std::string text = Json{{"device", ctx.device_name()}, {"replayable", *results}}.dump(2) + "\n";
+            if (Result<void> s = write_file_atomically(o.json, std::vector<std::uint8_t>(text.begin(), text.end())); !s)
+                return fail(s.message());
+        }
+        if (ctx.validation_message_count() > 0)
+            return fail(std::to_string(ctx.validation_message_count()) + " Vulkan validation messages");
+        return 0;
+    }
 
     // Every input is uploaded, with a renderer of its own, before any frame: the timed frames
     // then go round the inputs in turn, so that a slow spell of a shared machine falls on all
@@ -370,6 +394,10 @@ Command bench_command(CLI::App& vkadf) {
     app->add_flag("--no-clear", o->no_clear,
                   "also time each input with its clear leaves sphere-traced (the\n"
                   "same hits; what crossing them whole saves)");
+    app->add_flag("--replayable", o->replayable,
+                  "time frames recorded once and replayed instead (record_replayable):\n"
+                  "write_frame's CPU time and the GPU time of each stage, with the tiles\n"
+                  "culled on the CPU (write_frame) and on the GPU (the recorded culling pass)");
     app->add_option("--json", o->json, "also write the results as JSON")->type_name("OUT.json");
     app->add_option("--corners", o->corners,
                     "comma-separated corner paths (hash, image): each input once per path,\n"

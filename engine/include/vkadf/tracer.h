@@ -24,13 +24,19 @@
 // Replayable frames (a binding made with Recording::replayable): record_replayable() records
 // the same two dispatches once, as vkCmdDispatchIndirect, reading the camera, the instances and
 // the tile list from the binding's host-visible buffers; write_frame() fills those from the CPU
-// before each submission of that command buffer. Its contract:
+// before each submission of that command buffer. With TraceOptions::cull_tiles_on_gpu (the
+// default) a one-workgroup compute pass recorded before them writes the tile list, the indirect
+// commands and the frame buffer's traced-tile count instead. Its contract:
 //  - before: as record()'s; and the previous submission that read the binding has completed
 //    (the host's fence) before write_frame() rewrites it: one binding per frame in flight.
 //  - during: no buffer update; the dispatches read the frame buffer (uniform), the tile list,
 //    instance and BVH texel buffers (host writes are made visible by vkQueueSubmit itself) and
 //    the indirect commands (DRAW_INDIRECT / INDIRECT_COMMAND_READ), with the same barriers
-//    between the dispatches as record().
+//    between the dispatches as record(). GPU culling first: an execution barrier
+//    COMPUTE_SHADER | DRAW_INDIRECT -> COMPUTE_SHADER (the previous replay's reads), the culling
+//    dispatch (storage writes to the tile list, indirect and frame buffers), then a barrier
+//    SHADER_WRITE -> INDIRECT_COMMAND_READ | SHADER_READ | UNIFORM_READ (COMPUTE_SHADER ->
+//    DRAW_INDIRECT | COMPUTE_SHADER).
 //  - after: as record()'s.
 #pragma once
 
@@ -85,13 +91,22 @@ struct TraceOptions {
     // (its occupied level-5 cells, projected); the others are written as misses at a fraction
     // of the cost. Off: one dispatch traces every tile (the same image, bit for bit).
     bool cull_tiles = true;
+    // Replayable frames (record_replayable, write_frame): cull the tiles on the GPU, in a pass
+    // recorded before the trace dispatches that tests each instance's world box (the BVH) against
+    // the frame's camera, so that write_frame() writes only the camera, the instance records and
+    // the BVH. Off: write_frame() plans the tile list on the CPU, which for scenes of at most 4096
+    // occupied cells projects each cell (tighter than the boxes). Both trace every tile the other
+    // would have to (the same image, bit for bit); give record_replayable() and write_frame() the
+    // same value. Ignored by record().
+    bool cull_tiles_on_gpu = true;
     // Cross the clear leaves whole (shaders/layout.h: surface leaves whose reconstruction stays
     // above the build's max error, so that they hold no hit while hit_epsilon is at most that).
     // Off: they are sphere-traced like any surface leaf (the same hits, for measuring the saving).
     bool cross_clear_leaves = true;
     // Optional per-stage GPU timestamps, for profiling: record() writes kTraceTimestamps
     // timestamps (vkCmdWriteTimestamp, BOTTOM_OF_PIPE) into this pool from first_timestamp
-    // on: before the tile-list update, after it, after the traced tiles, after the misses.
+    // on: before the tile-list update, after it, after the traced tiles, after the misses
+    // (record_replayable(): the update is the GPU culling pass, if any).
     // The host resets those queries first and reads them after the submit.
     VkQueryPool timestamp_pool = VK_NULL_HANDLE;
     std::uint32_t first_timestamp = 0;
@@ -259,7 +274,9 @@ public:
     // effects off); write_frame() then sets each frame's camera and instances before its
     // submission, with options that need the same pipelines (culling, views, outputs may change).
     // The image is the one record() gives for the same camera, options and instances, bit for
-    // bit. The tile list is still made on the CPU, by write_frame(), with the same culling.
+    // bit. The tile list is made on the GPU by the recorded culling pass
+    // (TraceOptions::cull_tiles_on_gpu, which record_replayable() and write_frame() must agree
+    // on), or on the CPU by write_frame(); culling on or off may change from frame to frame.
     Result<void> record_replayable(VkCommandBuffer cmd, const TraceBinding& binding, const GpuAdf& adf,
                                    const TraceOptions& options) const;
     Result<void> write_frame(const TraceBinding& binding, const GpuAdf& adf, const TraceCamera& camera,

@@ -295,7 +295,7 @@ public:
         for (int c = 0; c < 8; ++c) {
             const glm::dvec3 corner{c & 1 ? hi.x : lo.x, c & 2 ? hi.y : lo.y, c & 4 ? hi.z : lo.z};
             const glm::dvec3 v = inverse_ * (corner - eye_);
-            if (!(v.x > 1e-9)) {
+            if (!(v.x > double(L::TILE_IN_FRONT))) {
                 ++behind;
                 continue;
             }
@@ -305,8 +305,9 @@ public:
         if (behind == 8) return TileRect{};
         if (behind > 0) return all_;
         // Pixel i has x = 2 (i + 0.5) / W - 1, pixel j has y = 1 - 2 (j + 0.5) / H.
-        const double i0 = (x_min + 1.0) * 0.5 * width_ - 1.5, i1 = (x_max + 1.0) * 0.5 * width_ + 0.5;
-        const double j0 = (1.0 - y_max) * 0.5 * height_ - 1.5, j1 = (1.0 - y_min) * 0.5 * height_ + 0.5;
+        const double before = L::TILE_MARGIN_BEFORE, after = L::TILE_MARGIN_AFTER;
+        const double i0 = (x_min + 1.0) * 0.5 * width_ - before, i1 = (x_max + 1.0) * 0.5 * width_ + after;
+        const double j0 = (1.0 - y_max) * 0.5 * height_ - before, j1 = (1.0 - y_min) * 0.5 * height_ + after;
         if (!(i1 >= 0.0 && j1 >= 0.0 && i0 <= double(width_) && j0 <= double(height_))) return TileRect{};
         auto tile = [](double pixel, std::uint32_t side, std::uint32_t tiles, bool end) {
             const double t = std::clamp(std::floor(std::max(pixel, 0.0) / side), 0.0, double(tiles - 1));

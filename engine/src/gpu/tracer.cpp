@@ -16,6 +16,7 @@
 #include "gpu/context_internal.h"
 #include "gpu/resources.h"
 #include "shaders/layout.h"
+#include "cull_tiles_comp.h"
 #include "trace_any_colour_comp.h"
 #include "trace_comp.h"
 
@@ -30,6 +31,7 @@ constexpr std::uint32_t kModuleRgba8 = 0, kModuleAnyColour = 1;
 struct Tracer::Impl {
     Context* context = nullptr;
     ComputePipeline pipeline;
+    ComputePipeline cull;  // cull_tiles.comp, with the trace set's layout (replayable frames)
     VkDescriptorPool pool = VK_NULL_HANDLE;
     bool owns_pool = false;
     std::uint32_t max_bindings = 0;
@@ -44,6 +46,7 @@ struct Tracer::Impl {
         void *tiles_data = nullptr, *instances_data = nullptr, *bvh_data = nullptr, *frame_data = nullptr,
              *indirect_data = nullptr;
         int recorded_effects = -1;
+        int recorded_gpu_cull = -1;  // whether the recorded frame culls on the GPU (-1: not recorded)
     };
     std::vector<Live> live;
     ~Impl() {
@@ -57,13 +60,14 @@ struct Tracer::Impl {
             for (GpuImage& image : binding.placeholders) destroy_image(*context, image);
         }
         if (owns_pool && pool) vkDestroyDescriptorPool(device, pool, context->allocator());
+        destroy_compute_pipeline(*context, cull);
         destroy_compute_pipeline(*context, pipeline);
     }
 };
 
 constexpr std::uint32_t kMaxBindingsLimit = 65536;
 // VkDispatchIndirectCommand of the traced tiles at 0, of the misses at this offset.
-constexpr VkDeviceSize kIndirectStride = 16;
+constexpr VkDeviceSize kIndirectStride = L::INDIRECT_STRIDE_UINTS * sizeof(std::uint32_t);
 
 Result<void> validate(const TraceOptions& options) {
     if (options.max_steps < 1 || options.max_steps > kMaxTraceSteps)
@@ -159,10 +163,13 @@ namespace {
 
 // The descriptor set of a trace binding, by binding number (shaders/layout.h).
 constexpr VkDescriptorType kTexel = VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, kImage = VK_DESCRIPTOR_TYPE_STORAGE_IMAGE,
-                           kSampled = VK_DESCRIPTOR_TYPE_SAMPLED_IMAGE, kUniform = VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER;
-constexpr VkDescriptorType kTraceBindings[] = {kTexel, kTexel, kTexel, kImage, kImage, kImage,   kImage,
-                                               kImage, kTexel, kTexel, kTexel, kImage, kSampled, kUniform};
-constexpr std::uint32_t kTraceImages = 6, kTraceTexelBuffers = 6, kTraceSampledImages = 1, kTraceUniformBuffers = 1;
+                           kSampled = VK_DESCRIPTOR_TYPE_SAMPLED_IMAGE, kUniform = VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER,
+                           kStorage = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
+constexpr VkDescriptorType kTraceBindings[] = {kTexel,   kTexel,   kTexel,   kImage,   kImage,  kImage,
+                                               kImage,   kImage,   kTexel,   kTexel,   kTexel,  kImage,
+                                               kSampled, kUniform, kStorage, kStorage, kStorage};
+constexpr std::uint32_t kTraceImages = 6, kTraceTexelBuffers = 6, kTraceSampledImages = 1, kTraceUniformBuffers = 1,
+                        kTraceStorageBuffers = 3;  // the GPU culling's (replayable bindings only)
 
 }  // namespace
 
@@ -170,7 +177,8 @@ std::vector<VkDescriptorPoolSize> trace_descriptor_pool_sizes(std::uint32_t bind
     return {{kTexel, kTraceTexelBuffers * bindings},
             {kImage, kTraceImages * bindings},
             {kSampled, kTraceSampledImages * bindings},
-            {kUniform, kTraceUniformBuffers * bindings}};
+            {kUniform, kTraceUniformBuffers * bindings},
+            {kStorage, kTraceStorageBuffers * bindings}};
 }
 
 Tracer::Tracer(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
@@ -204,6 +212,15 @@ Result<std::unique_ptr<Tracer>> Tracer::create(Context& context, const TracerCre
         return Error{"cannot create the tracer: " + pipeline.message(), pipeline.error().kind,
                      pipeline.error().vk_result};
     impl->pipeline = pipeline.value();
+    // The culling pass binds the trace binding's own set: the same set and push constant layout.
+    auto cull = create_compute_pipeline(context, {{cull_tiles_comp_spirv, sizeof(cull_tiles_comp_spirv)}}, bindings,
+                                        sizeof(L::TraceParams));
+    if (!cull)
+        return Error{"cannot create the tile culling pipeline: " + cull.message(), cull.error().kind,
+                     cull.error().vk_result};
+    impl->cull = cull.value();
+    if (Result<void> s = ensure_variant(context, impl->cull, 0, 0); !s)
+        return Error{"cannot create the tile culling pipeline: " + s.message(), s.error().kind, s.error().vk_result};
 
     if (info.descriptor_pool) {
         impl->pool = info.descriptor_pool;
@@ -390,7 +407,12 @@ Result<TraceBinding> Tracer::bind(const GpuAdf& adf, const TraceTargets& targets
         if (w.buffer == &binding.indirect && !replayable) continue;  // ordinary frames dispatch directly
         Result<GpuBuffer> buffer = GpuBuffer{};
         if (replayable) {
-            auto host = create_host_buffer(context, w.bytes, w.usage, w.what);
+            // The GPU culling pass writes the tile list, the indirect commands and the frame
+            // (which a host may copy out to see what it planned).
+            const bool culled =
+                w.buffer == &binding.tiles || w.buffer == &binding.indirect || w.buffer == &binding.frame;
+            const VkBufferUsageFlags written = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_SRC_BIT;
+            auto host = create_host_buffer(context, w.bytes, w.usage | (culled ? written : 0u), w.what);
             if (host) *w.mapped = host->mapped;
             buffer = host ? Result<GpuBuffer>(host->buffer) : Result<GpuBuffer>(host.error());
         } else {
@@ -442,7 +464,13 @@ Result<TraceBinding> Tracer::bind(const GpuAdf& adf, const TraceTargets& targets
         {L::BINDING_BVH, binding.bvh.view}};
     VkDescriptorImageInfo image_infos[kTraceImages];
     const VkDescriptorBufferInfo frame_info{binding.frame.buffer, 0, VK_WHOLE_SIZE};
-    VkWriteDescriptorSet writes[kTraceImages + kTraceTexelBuffers + kTraceSampledImages + kTraceUniformBuffers] = {};
+    const VkDescriptorBufferInfo cull_infos[kTraceStorageBuffers] = {{binding.tiles.buffer, 0, VK_WHOLE_SIZE},
+                                                                     {binding.indirect.buffer, 0, VK_WHOLE_SIZE},
+                                                                     {binding.frame.buffer, 0, VK_WHOLE_SIZE}};
+    const std::uint32_t cull_bindings[kTraceStorageBuffers] = {L::BINDING_CULL_TILES, L::BINDING_CULL_INDIRECT,
+                                                               L::BINDING_CULL_FRAME};
+    VkWriteDescriptorSet writes[kTraceImages + kTraceTexelBuffers + kTraceSampledImages + kTraceUniformBuffers +
+                                kTraceStorageBuffers] = {};
     std::uint32_t n = 0;
     for (std::uint32_t i = 0; i < kTraceImages; ++i, ++n) {
         image_infos[i] = {VK_NULL_HANDLE, images[i].second, VK_IMAGE_LAYOUT_GENERAL};
@@ -463,6 +491,12 @@ Result<TraceBinding> Tracer::bind(const GpuAdf& adf, const TraceTargets& targets
     writes[n].descriptorType = kUniform;
     writes[n].dstBinding = L::BINDING_FRAME;
     writes[n++].pBufferInfo = &frame_info;
+    // An ordinary binding leaves the culling's descriptors unwritten: no pipeline it runs reads them.
+    for (std::uint32_t i = 0; replayable && i < kTraceStorageBuffers; ++i, ++n) {
+        writes[n].descriptorType = kStorage;
+        writes[n].dstBinding = cull_bindings[i];
+        writes[n].pBufferInfo = &cull_infos[i];
+    }
     for (VkWriteDescriptorSet& w : writes) {
         w.sType = VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET;
         w.dstSet = binding.set;
@@ -561,7 +595,7 @@ Result<void> Tracer::record(VkCommandBuffer cmd, const TraceBinding& binding, co
 namespace {
 
 // What one frame needs, worked out on the CPU: its push constants (or frame buffer), instance
-// records, BVH and tile list. Checks everything first.
+// records, BVH and, unless the GPU culls, the tile list. Checks everything first.
 struct PlannedFrame {
     L::TraceParams params{};
     FrameInstances instances;
@@ -569,7 +603,8 @@ struct PlannedFrame {
 };
 
 Result<PlannedFrame> plan_frame(const TraceBinding& binding, const GpuAdf& adf, const TraceCamera& camera,
-                                const TraceOptions& options, std::span<const TraceInstance> instances) {
+                                const TraceOptions& options, std::span<const TraceInstance> instances,
+                                bool plan_tile_list = true) {
     if (!binding.set) return Error{"the trace binding is empty", ErrorKind::invalid_argument};
     if (binding.kind.mode != adf.mode || binding.kind.corners != adf.corner_path || binding.upload_id != adf.upload_id)
         return Error{"the trace binding was made for another ADF (bind again after every upload)",
@@ -613,7 +648,8 @@ Result<PlannedFrame> plan_frame(const TraceBinding& binding, const GpuAdf& adf, 
     // Which tiles are traced: with culling, those whose rays can reach a part of an instance that
     // can hold the surface; the others get misses from the variant without the tracer's code
     // (see layout.h on why a tile of misses costs the whole tracer otherwise).
-    planned.tiles = plan_tiles(binding.width, binding.height, camera, adf, instances, *frame, options.cull_tiles);
+    if (plan_tile_list)
+        planned.tiles = plan_tiles(binding.width, binding.height, camera, adf, instances, *frame, options.cull_tiles);
     planned.instances = std::move(*frame);
     return planned;
 }
@@ -723,6 +759,7 @@ Result<void> Tracer::record_replayable(VkCommandBuffer cmd, const TraceBinding& 
     auto pipelines = frame_pipelines(*impl_, binding, options);
     if (!pipelines) return pipelines.error();
     live->recorded_effects = needs_effects(options) ? 1 : 0;
+    live->recorded_gpu_cull = options.cull_tiles_on_gpu ? 1 : 0;
 
     auto stamp = [&](std::uint32_t i) {
         if (options.timestamp_pool)
@@ -730,9 +767,23 @@ Result<void> Tracer::record_replayable(VkCommandBuffer cmd, const TraceBinding& 
                                 options.first_timestamp + i);
     };
     stamp(0);
-    stamp(1);  // no buffer update: write_frame() wrote the frame's data
     vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, impl_->pipeline.layout, 0, 1, &binding.set, 0,
                             nullptr);
+    if (options.cull_tiles_on_gpu) {
+        // The culling pass rewrites what the previous replay's dispatches read (tile list,
+        // indirect commands, frame buffer): after them; the trace dispatches read what it wrote.
+        vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT | VK_PIPELINE_STAGE_DRAW_INDIRECT_BIT,
+                             VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, 0, 0, nullptr, 0, nullptr, 0, nullptr);
+        vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, impl_->cull.pipeline(0, 0));
+        vkCmdDispatch(cmd, 1, 1, 1);
+        VkMemoryBarrier culled{
+            VK_STRUCTURE_TYPE_MEMORY_BARRIER, nullptr, VK_ACCESS_SHADER_WRITE_BIT,
+            VK_ACCESS_INDIRECT_COMMAND_READ_BIT | VK_ACCESS_SHADER_READ_BIT | VK_ACCESS_UNIFORM_READ_BIT};
+        vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT,
+                             VK_PIPELINE_STAGE_DRAW_INDIRECT_BIT | VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, 0, 1, &culled,
+                             0, nullptr, 0, nullptr);
+    }
+    stamp(1);  // no buffer update: write_frame() (and the culling pass) wrote the frame's data
     // The shader reads its parameters from the frame buffer; the push constants it also
     // declares are set once, so that every value it can read is defined.
     const L::TraceParams unused{};
@@ -765,15 +816,28 @@ Result<void> Tracer::write_frame(const TraceBinding& binding, const GpuAdf& adf,
                          (live->recorded_effects ? "with" : "without") +
                          " soft shadows and occlusion compiled in; record it again for these options",
                      ErrorKind::invalid_argument};
-    auto planned = plan_frame(binding, adf, camera, options, instances);
+    if (live->recorded_gpu_cull >= 0 && (live->recorded_gpu_cull == 1) != options.cull_tiles_on_gpu)
+        return Error{std::string("the replayed command buffer was recorded ") +
+                         (live->recorded_gpu_cull ? "with" : "without") +
+                         " the GPU tile culling pass; give write_frame() the same TraceOptions::cull_tiles_on_gpu",
+                     ErrorKind::invalid_argument};
+    const bool gpu_culls = options.cull_tiles_on_gpu;
+    auto planned = plan_frame(binding, adf, camera, options, instances, !gpu_culls);
     if (!planned) return planned.error();
-    const TileList& tiles = planned->tiles;
     const FrameInstances& frame = planned->instances;
-    std::memcpy(live->tiles_data, tiles.codes.data(), tiles.codes.size() * sizeof(std::uint32_t));
     std::memcpy(live->instances_data, frame.records.data(), frame.records.size() * sizeof(glm::uvec4));
     std::memcpy(live->bvh_data, frame.bvh.data(), frame.bvh.size() * sizeof(glm::uvec4));
     L::TraceFrame parameters{};
     parameters.params = planned->params;  // up.w 0: the traced tiles start the list
+    const std::uint32_t tile_count = ((binding.width + L::TRACE_WORKGROUP_X - 1) / L::TRACE_WORKGROUP_X) *
+                                     ((binding.height + L::TRACE_WORKGROUP_Y - 1) / L::TRACE_WORKGROUP_Y);
+    if (gpu_culls) {  // the culling pass writes the tile list, tiles.x and the indirect commands
+        parameters.tiles = glm::uvec4(0u, tile_count, options.cull_tiles ? L::TRACE_FRAME_CULL : 0u, 0u);
+        std::memcpy(live->frame_data, &parameters, sizeof parameters);
+        return success();
+    }
+    const TileList& tiles = planned->tiles;
+    std::memcpy(live->tiles_data, tiles.codes.data(), tiles.codes.size() * sizeof(std::uint32_t));
     parameters.tiles = glm::uvec4(tiles.traced, std::uint32_t(tiles.codes.size()), 0u, 0u);
     std::memcpy(live->frame_data, &parameters, sizeof parameters);
     const VkDispatchIndirectCommand dispatches[2] = {{tiles.traced, 1, 1},
