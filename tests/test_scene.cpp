@@ -412,6 +412,7 @@ TEST(Scene, GpuTileCullingNeverDropsATileTheCpuTraces) {
     TraceOptions options;
     options.depth = options.normal = false;
     options.max_steps = 4;  // the tiles are what is tested, not the image
+    options.cull_tiles_on_gpu = true;
     auto readback = create_host_buffer(context, (kTiles + 8) * sizeof(std::uint32_t), VK_BUFFER_USAGE_TRANSFER_DST_BIT,
                                        "culling read-back");
     ASSERT_TRUE(readback) << readback.message();

@@ -2,6 +2,7 @@
 
 #include <chrono>
 #include <cstdio>
+#include <memory>
 
 #include "gpu/resources.h"
 #include "util/statistics.h"
@@ -20,8 +21,11 @@ struct Replay {
     VkCommandPool pool = VK_NULL_HANDLE;
     VkCommandBuffer cmd = VK_NULL_HANDLE;
     VkFence fence = VK_NULL_HANDLE;
+    HostBuffer counts;  // the frame's two indirect commands, copied out: the traced tiles and the misses
+    Replay(Context& c, Tracer& t, const TraceBinding& b) : context(c), tracer(t), binding(b) {}
     ~Replay() {
         VkDevice device = context.device();
+        if (counts.mapped) destroy_host_buffer(context, counts);
         if (fence) vkDestroyFence(device, fence, nullptr);
         if (pool) vkDestroyCommandPool(device, pool, nullptr);
         if (queries) vkDestroyQueryPool(device, queries, nullptr);
@@ -35,8 +39,7 @@ Result<void> record(Replay& r, const GpuAdf& gpu, const GpuImage& target, TraceO
     query_info.sType = VK_STRUCTURE_TYPE_QUERY_POOL_CREATE_INFO;
     query_info.queryType = VK_QUERY_TYPE_TIMESTAMP;
     query_info.queryCount = kTraceTimestamps;
-    VkCommandPoolCreateInfo pool_info{VK_STRUCTURE_TYPE_COMMAND_POOL_CREATE_INFO, nullptr, 0,
-                                      r.context.queue_family()};
+    VkCommandPoolCreateInfo pool_info{VK_STRUCTURE_TYPE_COMMAND_POOL_CREATE_INFO, nullptr, 0, r.context.queue_family()};
     VkFenceCreateInfo fence_info{VK_STRUCTURE_TYPE_FENCE_CREATE_INFO, nullptr, 0};
     if (vkCreateQueryPool(device, &query_info, nullptr, &r.queries) != VK_SUCCESS ||
         vkCreateCommandPool(device, &pool_info, nullptr, &r.pool) != VK_SUCCESS ||
@@ -48,19 +51,32 @@ Result<void> record(Replay& r, const GpuAdf& gpu, const GpuImage& target, TraceO
     if (vkAllocateCommandBuffers(device, &alloc, &r.cmd) != VK_SUCCESS ||
         vkBeginCommandBuffer(r.cmd, &begin) != VK_SUCCESS)
         return Error{"cannot record the replay's command buffer"};
+    auto counts = create_host_buffer(r.context, 2 * 4 * sizeof(std::uint32_t), VK_BUFFER_USAGE_TRANSFER_DST_BIT,
+                                     "replay bench counts");
+    if (!counts) return counts.error();
+    r.counts = *counts;
     vkCmdResetQueryPool(r.cmd, r.queries, 0, kTraceTimestamps);
+    // The last replay's copy of the counts comes before this one's culling pass.
+    vkCmdPipelineBarrier(r.cmd, VK_PIPELINE_STAGE_TRANSFER_BIT, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, 0, 0, nullptr, 0,
+                         nullptr, 0, nullptr);
     // The last replay's image writes come before this one's (nothing reads the image).
     image_barrier(r.cmd, target.image, {VK_IMAGE_LAYOUT_UNDEFINED, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, 0},
                   kImageComputeStorageWrite);
     options.timestamp_pool = r.queries;
     options.first_timestamp = 0;
     Result<void> recorded = r.tracer.record_replayable(r.cmd, r.binding, gpu, options);
+    buffer_barrier(r.cmd, r.binding.indirect.buffer, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_ACCESS_SHADER_WRITE_BIT,
+                   VK_PIPELINE_STAGE_TRANSFER_BIT, VK_ACCESS_TRANSFER_READ_BIT);
+    const VkBufferCopy copy{0, 0, r.counts.buffer.size};
+    vkCmdCopyBuffer(r.cmd, r.binding.indirect.buffer, r.counts.buffer.buffer, 1, &copy);
+    buffer_barrier(r.cmd, r.counts.buffer.buffer, VK_PIPELINE_STAGE_TRANSFER_BIT, VK_ACCESS_TRANSFER_WRITE_BIT,
+                   VK_PIPELINE_STAGE_HOST_BIT, VK_ACCESS_HOST_READ_BIT);
     if (vkEndCommandBuffer(r.cmd) != VK_SUCCESS) return Error{"cannot end the replay's command buffer"};
     return recorded;
 }
 
 struct Timings {
-    std::vector<double> write_ms, culling_ms, traced_ms, misses_ms, frame_ms;
+    std::vector<double> write_ms, culling_ms, traced_ms, misses_ms, frame_ms, traced_tiles;
 };
 
 }  // namespace
@@ -70,44 +86,57 @@ Result<Json> bench_replayable(Context& context, Tracer& tracer, std::span<const 
     const std::uint32_t width = std::uint32_t(bench.size.x), height = std::uint32_t(bench.size.y);
     const double tick_ms = double(context.properties().limits.timestampPeriod) * 1e-6;
     Json results = Json::array();
-    std::printf("%-30s %9s %6s %12s %12s %12s %12s %12s\n", "replayable", "instances", "cull", "write_frame",
-                "culling", "traced", "misses", "frame");
+    std::printf("%-30s %9s %6s %12s %12s %12s %12s %12s %12s\n", "replayable", "instances", "cull", "write_frame",
+                "culling", "traced", "misses", "frame", "tiles traced");
     for (const ReplayInput& input : inputs) {
         auto gpu = upload_adfs(context, input.adfs, preferred_corner_path(context));
         if (!gpu) return gpu.error();
-        auto target = create_image(context, VK_IMAGE_TYPE_2D, VK_FORMAT_R8G8B8A8_UNORM, {width, height, 1},
-                                   VK_IMAGE_USAGE_STORAGE_BIT, "replay bench target");
-        if (!target) {
-            destroy_gpu_adf(context, *gpu);
-            return target.error();
+        std::vector<GpuImage> targets_made;
+        for (int side = 0; side < 2; ++side) {
+            auto target = create_image(context, VK_IMAGE_TYPE_2D, VK_FORMAT_R8G8B8A8_UNORM, {width, height, 1},
+                                       VK_IMAGE_USAGE_STORAGE_BIT, "replay bench target");
+            if (!target) {
+                for (GpuImage& image : targets_made) destroy_image(context, image);
+                destroy_gpu_adf(context, *gpu);
+                return target.error();
+            }
+            targets_made.push_back(*target);
         }
         Result<void> status = success();
+        // Both sides bound and recorded first, then their frames in turn, so that a slow spell
+        // of a shared machine falls on both alike. Each has its own target.
+        std::vector<std::unique_ptr<Replay>> replays;
+        std::vector<TraceOptions> options(2);
         for (bool on_gpu : {false, true}) {
-            TraceOptions options;
-            options.max_steps = bench.trace.max_steps;
-            options.hit_epsilon = bench.trace.hit_epsilon;
-            options.depth = options.normal = false;
-            options.cull_tiles_on_gpu = on_gpu;
+            TraceOptions& option = options[on_gpu ? 1 : 0];
+            option.max_steps = bench.trace.max_steps;
+            option.hit_epsilon = bench.trace.hit_epsilon;
+            option.depth = option.normal = false;
+            option.cull_tiles_on_gpu = on_gpu;
             TraceTargets targets;
             targets.width = width;
             targets.height = height;
-            targets.colour = {target->view, VK_FORMAT_R8G8B8A8_UNORM};
+            targets.colour = {targets_made[on_gpu ? 1 : 0].view, VK_FORMAT_R8G8B8A8_UNORM};
             const std::uint32_t count = std::uint32_t(std::max<std::size_t>(1, input.instances.size()));
             auto binding = tracer.bind(*gpu, targets, count, Recording::replayable);
             if (!binding) {
                 status = binding.error();
                 break;
             }
-            Replay replay{context, tracer, *binding};
-            if (status = record(replay, *gpu, *target, options); !status) break;
-            Timings t;
-            for (int frame = 0; frame < bench.warmup + bench.frames && status; ++frame) {
-                Orbit orbit = bench.orbit;
-                orbit.azimuth_degrees += float(frame);
-                const Camera camera = orbit_camera(orbit, input.bbox_min, input.bbox_max, bench.fov_degrees);
-                const TraceCamera trace = trace_camera(camera, width, height);
+            replays.push_back(std::make_unique<Replay>(context, tracer, *binding));
+            if (status = record(*replays.back(), *gpu, targets_made[on_gpu ? 1 : 0], option); !status) break;
+        }
+        Timings timings[2];
+        for (int frame = 0; frame < bench.warmup + bench.frames && status; ++frame) {
+            Orbit orbit = bench.orbit;
+            orbit.azimuth_degrees += float(frame);
+            const Camera camera = orbit_camera(orbit, input.bbox_min, input.bbox_max, bench.fov_degrees);
+            const TraceCamera trace = trace_camera(camera, width, height);
+            for (std::size_t side = 0; side < 2 && status; ++side) {
+                Replay& replay = *replays[side];
+                Timings& t = timings[side];
                 const auto start = std::chrono::steady_clock::now();
-                status = tracer.write_frame(replay.binding, *gpu, trace, options, input.instances);
+                status = tracer.write_frame(replay.binding, *gpu, trace, options[side], input.instances);
                 const double write_ms =
                     std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
                 if (!status) break;
@@ -120,25 +149,30 @@ Result<Json> bench_replayable(Context& context, Tracer& tracer, std::span<const 
                     vkWaitForFences(context.device(), 1, &replay.fence, VK_TRUE, UINT64_MAX) != VK_SUCCESS ||
                     vkResetFences(context.device(), 1, &replay.fence) != VK_SUCCESS ||
                     vkGetQueryPoolResults(context.device(), replay.queries, 0, kTraceTimestamps, sizeof stamps, stamps,
-                                          sizeof stamps[0], VK_QUERY_RESULT_64_BIT | VK_QUERY_RESULT_WAIT_BIT) !=
-                        VK_SUCCESS) {
+                                          sizeof stamps[0],
+                                          VK_QUERY_RESULT_64_BIT | VK_QUERY_RESULT_WAIT_BIT) != VK_SUCCESS) {
                     status = Error{"a replayed frame failed to run"};
                     break;
                 }
                 if (frame < bench.warmup) continue;
                 t.write_ms.push_back(write_ms);
+                t.traced_tiles.push_back(double(static_cast<const std::uint32_t*>(replay.counts.mapped)[0]));
                 t.culling_ms.push_back(double(stamps[1] - stamps[0]) * tick_ms);
                 t.traced_ms.push_back(double(stamps[2] - stamps[1]) * tick_ms);
                 t.misses_ms.push_back(double(stamps[3] - stamps[2]) * tick_ms);
                 t.frame_ms.push_back(double(stamps[3] - stamps[0]) * tick_ms);
             }
-            if (!status) break;
+        }
+        for (std::size_t side = 0; side < 2 && status; ++side) {
+            const Timings& t = timings[side];
+            const bool on_gpu = side == 1;
             const double median[5] = {percentile(t.write_ms, 0.5), percentile(t.culling_ms, 0.5),
                                       percentile(t.traced_ms, 0.5), percentile(t.misses_ms, 0.5),
                                       percentile(t.frame_ms, 0.5)};
-            std::printf("%-30s %9zu %6s %12.3f %12.3f %12.2f %12.2f %12.2f\n", input.label.c_str(),
+            const double tiles = percentile(t.traced_tiles, 0.5);
+            std::printf("%-30s %9zu %6s %12.3f %12.3f %12.2f %12.2f %12.2f %12.0f\n", input.label.c_str(),
                         input.instances.size(), on_gpu ? "GPU" : "CPU", median[0], median[1], median[2], median[3],
-                        median[4]);
+                        median[4], tiles);
             results.push_back({{"mode", input.label},
                                {"instances", input.instances.size()},
                                {"cull_tiles_on_gpu", on_gpu},
@@ -150,15 +184,19 @@ Result<Json> bench_replayable(Context& context, Tracer& tracer, std::span<const 
                                {"culling_median_ms", median[1]},
                                {"traced_median_ms", median[2]},
                                {"misses_median_ms", median[3]},
-                               {"frame_median_ms", median[4]}});
+                               {"frame_median_ms", median[4]},
+                               {"traced_tiles_median", tiles}});
         }
-        destroy_image(context, *target);
+        replays.clear();
+        for (GpuImage& image : targets_made) destroy_image(context, image);
         destroy_gpu_adf(context, *gpu);
         if (!status) return status.error();
     }
-    std::printf("(%ux%u on %s; write_frame: CPU wall clock; the rest GPU timestamps; culling: the GPU culling pass, "
-                "0 when write_frame culls on the CPU; %d frames after %d warm-up, one submit and wait each)\n",
-                width, height, context.device_name().c_str(), bench.frames, bench.warmup);
+    std::printf(
+        "(%ux%u on %s; write_frame: CPU wall clock; the rest GPU timestamps; culling: the GPU culling pass, "
+        "0 when write_frame culls on the CPU; tiles traced: of the frame's first indirect command; %d frames after %d "
+        "warm-up, one submit and wait each)\n",
+        width, height, context.device_name().c_str(), bench.frames, bench.warmup);
     return results;
 }
 

@@ -24,8 +24,8 @@
 // Replayable frames (a binding made with Recording::replayable): record_replayable() records
 // the same two dispatches once, as vkCmdDispatchIndirect, reading the camera, the instances and
 // the tile list from the binding's host-visible buffers; write_frame() fills those from the CPU
-// before each submission of that command buffer. With TraceOptions::cull_tiles_on_gpu (the
-// default) a one-workgroup compute pass recorded before them writes the tile list, the indirect
+// before each submission of that command buffer. With TraceOptions::cull_tiles_on_gpu a
+// one-workgroup compute pass recorded before them writes the tile list, the indirect
 // commands and the frame buffer's traced-tile count instead. Its contract:
 //  - before: as record()'s; and the previous submission that read the binding has completed
 //    (the host's fence) before write_frame() rewrites it: one binding per frame in flight.
@@ -94,11 +94,13 @@ struct TraceOptions {
     // Replayable frames (record_replayable, write_frame): cull the tiles on the GPU, in a pass
     // recorded before the trace dispatches that tests each instance's world box (the BVH) against
     // the frame's camera, so that write_frame() writes only the camera, the instance records and
-    // the BVH. Off: write_frame() plans the tile list on the CPU, which for scenes of at most 4096
-    // occupied cells projects each cell (tighter than the boxes). Both trace every tile the other
-    // would have to (the same image, bit for bit); give record_replayable() and write_frame() the
-    // same value. Ignored by record().
-    bool cull_tiles_on_gpu = true;
+    // the BVH. Off (the default): write_frame() plans the tile list on the CPU, which for scenes
+    // of at most 4096 occupied cells projects each cell (tighter than the boxes: a single bunny
+    // traces 1012 tiles of 4096 at 512x512 against the boxes' 2500), and which on lavapipe costs
+    // less than the pass (docs/performance-log.md, "GPU tile culling"). Both trace every tile the
+    // CPU's culling would (the same image, bit for bit); give record_replayable() and
+    // write_frame() the same value. Ignored by record().
+    bool cull_tiles_on_gpu = false;
     // Cross the clear leaves whole (shaders/layout.h: surface leaves whose reconstruction stays
     // above the build's max error, so that they hold no hit while hit_epsilon is at most that).
     // Off: they are sphere-traced like any surface leaf (the same hits, for measuring the saving).
