@@ -122,12 +122,13 @@ uvec4 reaching(Projection p, vec3 lo, vec3 hi) {
 
 bool covers(uvec4 rect, uvec2 tile) { return all(greaterThanEqual(tile, rect.xy)) && all(lessThan(tile, rect.zw)); }
 
-// Whether a leaf of the BVH reaches the tile. A node's box holds its children's, so a tile its
-// rectangle misses is missed by every leaf below it (projection and rounding are monotonic).
-bool reached(Projection p, uvec2 tile) {
+// Whether a leaf of the BVH (2 instances - 1 nodes) reaches the tile. A node's box holds its
+// children's, so a tile its rectangle misses is missed by every leaf below it (projection and
+// rounding are monotonic). Each node is visited once at most; the bound only keeps the loop finite.
+bool reached(Projection p, uvec2 tile, uint instances) {
     uint stack[BVH_MAX_DEPTH];
     uint top = 0u, node = 0u;
-    for (;;) {
+    for (uint visits = 0u; visits < 2u * instances; ++visits) {
         uvec4 a = texelFetch(bvh_texels, int(BVH_NODE_TEXELS * node));
         uvec4 b = texelFetch(bvh_texels, int(BVH_NODE_TEXELS * node + 1u));
         if (covers(reaching(p, uintBitsToFloat(a.xyz), uintBitsToFloat(b.xyz)), tile)) {
@@ -140,7 +141,7 @@ bool reached(Projection p, uvec2 tile) {
         if (top == 0u) return false;
         node = stack[--top];
     }
-    return false;
+    return true;  // never for the builder's BVH; stay safe
 }
 
 void main() {
@@ -156,7 +157,7 @@ void main() {
     barrier();
     for (uint t = gl_LocalInvocationIndex; t < count; t += CULL_WORKGROUP) {
         uvec2 tile = uvec2(t % p.tiles.x, t / p.tiles.x);
-        bool traced = !cull || (instances > 0u && reached(p, tile));
+        bool traced = !cull || (instances > 0u && reached(p, tile, instances));
         uint code = tile_code(tile.x, tile.y);
         if (traced)
             tile_codes[atomicAdd(traced_count, 1u)] = code;
