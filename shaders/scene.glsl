@@ -149,6 +149,52 @@ float others_distance(vec3 p, uint skip, float best) {
     return best;
 }
 
+// The BVH leaves (node indices) of the instances other than `skip` whose boxes come nearer to p
+// than `reach`, in the order others_distance() walks them, and false where there are more than
+// NEAR_LEAVES: what an occlusion estimate's reads can find, gathered by one walk for all of them.
+const uint NEAR_LEAVES = 8u;
+bool near_leaves(vec3 p, uint skip, float reach, out uint leaves[NEAR_LEAVES], out uint count) {
+    const uint instances = scene_instances;
+    uint stack[BVH_MAX_DEPTH];
+    uint top = 0u, node = 0u;
+    count = 0u;
+    for (uint visited = 0u; visited < 2u * instances && instances > 0u; ++visited) {
+        uvec4 lo = texelFetch(bvh_texels, int(BVH_NODE_TEXELS * node));
+        uvec4 hi = texelFetch(bvh_texels, int(BVH_NODE_TEXELS * node + 1u));
+        vec3 gap = max(max(uintBitsToFloat(lo.xyz) - p, p - uintBitsToFloat(hi.xyz)), vec3(0.0));
+        bool near = length(gap) < reach;
+        if (near && hi.w != BVH_LEAF && top < BVH_MAX_DEPTH) {
+            stack[top++] = lo.w;
+            node = node + 1u;
+            continue;
+        }
+        if (near && hi.w == BVH_LEAF && lo.w != skip) {
+            if (count == NEAR_LEAVES) return false;
+            leaves[count++] = node;
+        }
+        if (top == 0u) break;
+        node = stack[--top];
+    }
+    return true;
+}
+
+// others_distance() over gathered leaves: of those, the ones it would evaluate, in its order.
+// A leaf's ancestors' boxes hold its box, so where the leaf is nearer than the best so far they
+// were too when the walk came by them: the result is others_distance()'s, bit for bit, wherever
+// every leaf nearer than `best` is among `leaves`.
+float leaves_distance(vec3 p, uint leaves[NEAR_LEAVES], uint count, float best) {
+    for (uint k = 0u; k < count; ++k) {
+        uint node = leaves[k];
+        uvec4 lo = texelFetch(bvh_texels, int(BVH_NODE_TEXELS * node));
+        uvec4 hi = texelFetch(bvh_texels, int(BVH_NODE_TEXELS * node + 1u));
+        vec3 gap = max(max(uintBitsToFloat(lo.xyz) - p, p - uintBitsToFloat(hi.xyz)), vec3(0.0));
+        if (!(length(gap) < best)) continue;
+        select_instance_adf(lo.w);
+        best = min(best, field_value(world_to_root(lo.w, p)) * least_world_per_root(lo.w));
+    }
+    return best;
+}
+
 // The soft shadow `result` so far, lowered by the instances other than `skip` that the world ray
 // p + s l (l unit, s >= start) enters: each traced by soft_shadow() in its own root units.
 float others_shadow(vec3 p, vec3 l, float start, uint skip, float result, float k) {
@@ -210,6 +256,11 @@ float occlusion_estimate(uint i, bool own, bool others, vec3 p, vec3 n, vec3 pw,
     mat3 to_local = own ? transpose(mat3(instance_vec4(i, 11u).xyz, instance_vec4(i, 12u).xyz, instance_vec4(i, 13u).xyz))
                         : mat3(1.0);
     float blocked = 0.0, cosines = 0.0;
+    // Every read lies `radius` from the point and looks no farther than half of it: one walk
+    // finds the instances they can meet, where they are few.
+    uint leaves[NEAR_LEAVES];
+    uint count = 0u;
+    bool gathered = others && near_leaves(pw, i, 1.501 * radius * s, leaves, count);  // a margin for rounding
     for (uint k = 0u; k < OCCLUSION_AXES; ++k) {
         vec3 w = occlusion_axis(k);
         vec3 local = own ? normalize(to_local * w) : w;
@@ -224,7 +275,8 @@ float occlusion_estimate(uint i, bool own, bool others, vec3 p, vec3 n, vec3 pw,
         float reach = 0.5 * c * radius;
         float d = own ? min(field_value(p + radius * local), reach) : reach;
         if (others) {
-            d = min(d, others_distance(pw + (radius * s) * w, i, d * s) / s);
+            vec3 q = pw + (radius * s) * w;
+            d = min(d, (gathered ? leaves_distance(q, leaves, count, d * s) : others_distance(q, i, d * s)) / s);
             if (own) select_instance_adf(i);
         }
         blocked += c * (1.0 - max(d, 0.0) / reach);
