@@ -123,6 +123,11 @@ float least_world_per_root(uint i) { return instance_vec4(i, 10u).w; }
 // other instances are then found by walking the BVH from the world point (occlusion) or along the
 // world ray towards the light (shadows). Each walk visits every node at most once.
 
+// The way from p to a BVH node's box (its texels lo, hi), 0 inside it.
+float box_gap(uvec4 lo, uvec4 hi, vec3 p) {
+    return length(max(max(uintBitsToFloat(lo.xyz) - p, p - uintBitsToFloat(hi.xyz)), vec3(0.0)));
+}
+
 // The least world distance from p to the instances other than `skip`, if below `best`, else
 // `best`: boxes of occupied cells farther than the best so far are passed over.
 float others_distance(vec3 p, uint skip, float best) {
@@ -132,8 +137,7 @@ float others_distance(vec3 p, uint skip, float best) {
     for (uint visited = 0u; visited < 2u * instances && instances > 0u; ++visited) {
         uvec4 lo = texelFetch(bvh_texels, int(BVH_NODE_TEXELS * node));
         uvec4 hi = texelFetch(bvh_texels, int(BVH_NODE_TEXELS * node + 1u));
-        vec3 gap = max(max(uintBitsToFloat(lo.xyz) - p, p - uintBitsToFloat(hi.xyz)), vec3(0.0));
-        bool near = length(gap) < best;
+        bool near = box_gap(lo, hi, p) < best;
         if (near && hi.w != BVH_LEAF && top < BVH_MAX_DEPTH) {
             stack[top++] = lo.w;
             node = node + 1u;
@@ -161,8 +165,7 @@ bool near_leaves(vec3 p, uint skip, float reach, out uint leaves[NEAR_LEAVES], o
     for (uint visited = 0u; visited < 2u * instances && instances > 0u; ++visited) {
         uvec4 lo = texelFetch(bvh_texels, int(BVH_NODE_TEXELS * node));
         uvec4 hi = texelFetch(bvh_texels, int(BVH_NODE_TEXELS * node + 1u));
-        vec3 gap = max(max(uintBitsToFloat(lo.xyz) - p, p - uintBitsToFloat(hi.xyz)), vec3(0.0));
-        bool near = length(gap) < reach;
+        bool near = box_gap(lo, hi, p) < reach;
         if (near && hi.w != BVH_LEAF && top < BVH_MAX_DEPTH) {
             stack[top++] = lo.w;
             node = node + 1u;
@@ -187,8 +190,7 @@ float leaves_distance(vec3 p, uint leaves[NEAR_LEAVES], uint count, float best) 
         uint node = leaves[k];
         uvec4 lo = texelFetch(bvh_texels, int(BVH_NODE_TEXELS * node));
         uvec4 hi = texelFetch(bvh_texels, int(BVH_NODE_TEXELS * node + 1u));
-        vec3 gap = max(max(uintBitsToFloat(lo.xyz) - p, p - uintBitsToFloat(hi.xyz)), vec3(0.0));
-        if (!(length(gap) < best)) continue;
+        if (!(box_gap(lo, hi, p) < best)) continue;
         select_instance_adf(lo.w);
         best = min(best, field_value(world_to_root(lo.w, p)) * least_world_per_root(lo.w));
     }
