@@ -17,8 +17,9 @@
 # scenes with EXT_mesh_gpu_instancing), VKADF_SCENE_EXT (the extension of `vkadf build --scene`'s
 # output, default adf: scene files are .adf files), VKADF (the vkadf CLI, default $BUILD/vkadf),
 # VKADF_FRAMES / VKADF_WARMUP (vkadf bench's --frames / --warmup, default 3 / 1: on lavapipe a
-# frame of 1000 instances takes ~10 s), VKADF_MAX_INSTANCES (larger scenes get no vkadf run,
-# default 1000).
+# frame of 10,000 instances takes ~12 s), VKADF_MAX_INSTANCES (larger scenes get no vkadf run,
+# default 10000), VKADF_EFFECTS_MAX_INSTANCES (larger scenes are timed without --effects, which
+# takes ~8 s a frame at 1,000 instances on lavapipe; default 1000).
 # Needs jq. Prints one Markdown table on stdout and writes $OUT/bench-scenes.json; progress on stderr.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -36,7 +37,8 @@ scene_ext=${VKADF_SCENE_EXT:-adf}
 vkadf=${VKADF:-$build/vkadf}
 vkadf_frames=${VKADF_FRAMES:-3}
 vkadf_warmup=${VKADF_WARMUP:-1}
-vkadf_max=${VKADF_MAX_INSTANCES:-1000}
+vkadf_max=${VKADF_MAX_INSTANCES:-10000}
+vkadf_effects_max=${VKADF_EFFECTS_MAX_INSTANCES:-1000}
 gen="$build/vkadf-scene-gen"
 peer="$build/vkadf-embree-peer"
 
@@ -85,9 +87,11 @@ for n in "${counts[@]}"; do
     echo "bench-scenes: $n instances: more than VKADF_MAX_INSTANCES=$vkadf_max, no vkadf run" >&2
   elif [ "$with_vkadf" = 1 ]; then
     to "$out/scene$n.vkadf-build.json" "$vkadf" build "$scene" --scene -o "$out/scene$n.$scene_ext" --quiet --json
+    effects=(--effects)
+    [ "$n" -gt "$vkadf_effects_max" ] && effects=()
     # vkadf bench writes its --json file whole (or not at all) itself.
     to "$out/scene$n.vkadf-bench.txt" "$vkadf" bench "$out/scene$n.$scene_ext" --camera "$camera" --size "$size" \
-      --frames "$vkadf_frames" --warmup "$vkadf_warmup" --effects --json "$out/scene$n.vkadf-bench.json"
+      --frames "$vkadf_frames" --warmup "$vkadf_warmup" "${effects[@]}" --json "$out/scene$n.vkadf-bench.json"
     # The image against Embree's (exact ray casting of the same triangles, the same rays).
     to "$out/scene$n.vkadf-render.json" "$vkadf" render "$out/scene$n.$scene_ext" --camera "$camera" --size "$size" \
       --quiet --json -o "$out/scene$n.vkadf.png" --depth "$out/scene$n.vkadf.depth.exr" \
@@ -130,8 +134,8 @@ vkadf_ms() {
     ([.vkadf.modes[] | select((.mode | test("[+]shadows")) == ($sel == "effects"))][0].median_ms // null)
     | if . == null then "n/a" else (. * 10 | round / 10 | tostring) end end' "$2"
 }
-echo "| instances | triangles | Embree primary ms (wall / CPU) | Embree primary+shadow+AO ms (wall / CPU) | Embree MiB (inst / flat) | Embree build s (inst / flat) | vkadf ms | vkadf +effects ms | vkadf MiB / build s | vkadf hit/miss, depth p99 vs Embree |"
-echo "|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"
+echo "| instances | triangles | Embree primary ms (wall / CPU) | Embree primary+shadow+AO ms (wall / CPU) | Embree MiB (inst / flat) | Embree build s (inst / flat) | vkadf ms | vkadf +effects ms | vkadf hits / instances entered / steps per ray | vkadf MiB / build s | vkadf hit/miss, depth p99 vs Embree |"
+echo "|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"
 for n in "${counts[@]}"; do
   row="$out/scene$n.row.json"
   mib=$(jq -r '.embree | "\(.instanced.mem_bytes / 1048576 | . * 10 | round / 10) / \(if .flat == null then "-" else (.flat.mem_bytes / 1048576 | . * 10 | round / 10 | tostring) end)"' "$row")
@@ -139,7 +143,10 @@ for n in "${counts[@]}"; do
   vk_error=$(jq -r 'if .vkadf_vs_embree == null then "n/a" else .vkadf_vs_embree |
     "\(.hit_miss * 1e5 | round / 1e5), \(.depth_p99 * 1e5 | round / 1e5)" end' "$row")
   build_s=$(jq -r '.embree | "\(.instanced.build_seconds * 100 | round / 100) / \(if .flat == null then "-" else (.flat.build_seconds * 100 | round / 100 | tostring) end)"' "$row")
-  echo "| $n | $(jq .triangles "$row") | $(best primary "$row") | $(best shaded "$row") | $mib | $build_s | $(vkadf_ms plain "$row") | $(vkadf_ms effects "$row") | $vk_size | $vk_error |"
+  # What the frame time follows: the share of rays that hit, the instances each ray enters, the steps.
+  vk_work=$(jq -r 'if .vkadf == null then "n/a" else ([.vkadf.modes[] | select(.mode | test("[+]shadows") | not)][0]
+    | "\(.hit_fraction * 100 | round / 100) / \(.mean_instances_entered * 100 | round / 100) / \(.mean_steps * 10 | round / 10)") end' "$row")
+  echo "| $n | $(jq .triangles "$row") | $(best primary "$row") | $(best shaded "$row") | $mib | $build_s | $(vkadf_ms plain "$row") | $(vkadf_ms effects "$row") | $vk_work | $vk_size | $vk_error |"
 done
 echo
 threads=$(jq -r '.scenes[0].embree.instanced.threads' "$out/bench-scenes.json")
