@@ -57,15 +57,33 @@ Result<void> write_image(const std::string& path, const char* format, const OIIO
     });
 }
 
-// Opens an EXR and checks that it holds exactly `names`, in order, as a flat image.
-Result<std::unique_ptr<OIIO::ImageInput>> open_exr(const std::string& path, const std::vector<std::string>& names,
-                                                   const char* what) {
+// Opens any image OpenImageIO reads; the error carries its reason.
+Result<std::unique_ptr<OIIO::ImageInput>> open_image(const std::string& path) {
     auto in = OIIO::ImageInput::open(path);
     if (!in) {
         std::string reason = OIIO::geterror();
         if (reason.empty()) reason = "cannot open the file";
         return Error{"cannot read '" + path + "': " + reason, ErrorKind::io};
     }
+    return in;
+}
+
+// Reads the whole image as `type` into data, closes it, and says why where the read failed.
+Result<void> read_and_close(const std::string& path, OIIO::ImageInput& in, int channels, OIIO::TypeDesc type,
+                            void* data) {
+    const bool ok = in.read_image(0, 0, 0, channels, type, data);
+    const std::string reason = ok ? std::string() : in.geterror();
+    in.close();
+    if (!ok) return Error{"cannot read '" + path + "': " + reason, ErrorKind::io};
+    return success();
+}
+
+// Opens an EXR and checks that it holds exactly `names`, in order, as a flat image.
+Result<std::unique_ptr<OIIO::ImageInput>> open_exr(const std::string& path, const std::vector<std::string>& names,
+                                                   const char* what) {
+    auto opened = open_image(path);
+    if (!opened) return opened.error();
+    std::unique_ptr<OIIO::ImageInput> in = std::move(opened).value();
     const OIIO::ImageSpec& spec = in->spec();
     const auto join = [](const std::vector<std::string>& list) {
         std::string s;
@@ -84,12 +102,7 @@ Result<std::unique_ptr<OIIO::ImageInput>> open_exr(const std::string& path, cons
 }
 
 Result<void> read_pixels(const std::string& path, OIIO::ImageInput& in, void* data) {
-    const int channels = in.spec().nchannels;
-    const bool ok = in.read_image(0, 0, 0, channels, OIIO::TypeDesc::FLOAT, data);
-    const std::string reason = ok ? std::string() : in.geterror();
-    in.close();
-    if (!ok) return Error{"cannot read '" + path + "': " + reason, ErrorKind::io};
-    return success();
+    return read_and_close(path, in, in.spec().nchannels, OIIO::TypeDesc::FLOAT, data);
 }
 
 OIIO::ImageSpec exr_spec(int width, int height, const std::vector<std::string>& names) {
@@ -152,12 +165,9 @@ Result<Frame> read_normal_exr(const std::string& path) {
 }
 
 Result<std::vector<float>> read_factor_image(const std::string& path, int& width, int& height) {
-    auto in = OIIO::ImageInput::open(path);
-    if (!in) {
-        std::string reason = OIIO::geterror();
-        if (reason.empty()) reason = "cannot open the file";
-        return Error{"cannot read '" + path + "': " + reason, ErrorKind::io};
-    }
+    auto opened = open_image(path);
+    if (!opened) return opened.error();
+    std::unique_ptr<OIIO::ImageInput> in = std::move(opened).value();
     const OIIO::ImageSpec& spec = in->spec();
     const bool png = std::string(in->format_name()) == "png";
     if (!png && !(std::string(in->format_name()) == "openexr" && spec.nchannels == 1))
@@ -169,17 +179,13 @@ Result<std::vector<float>> read_factor_image(const std::string& path, int& width
     height = spec.height;
     const std::size_t pixels = std::size_t(width) * std::size_t(height);
     std::vector<float> values(pixels);
-    bool ok;
     if (png) {  // the bytes as they are: a float read would apply no curve either, but round
         std::vector<std::uint8_t> bytes(pixels);
-        ok = in->read_image(0, 0, 0, 1, OIIO::TypeDesc::UINT8, bytes.data());
+        if (auto s = read_and_close(path, *in, 1, OIIO::TypeDesc::UINT8, bytes.data()); !s) return s.error();
         for (std::size_t p = 0; p < pixels; ++p) values[p] = float(bytes[p]) / 255.0f;
-    } else {
-        ok = in->read_image(0, 0, 0, 1, OIIO::TypeDesc::FLOAT, values.data());
+    } else if (auto s = read_and_close(path, *in, 1, OIIO::TypeDesc::FLOAT, values.data()); !s) {
+        return s.error();
     }
-    const std::string reason = ok ? std::string() : in->geterror();
-    in->close();
-    if (!ok) return Error{"cannot read '" + path + "': " + reason, ErrorKind::io};
     return values;
 }
 
