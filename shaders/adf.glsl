@@ -46,13 +46,21 @@ vec3 cell_uvw(Leaf leaf, vec3 local) {
     return clamp(local * leaf.scale - leaf.origin, vec3(0.0), vec3(1.0));
 }
 
+// The point's cell on the finest grid (root units in, clamped to the root cube).
+uvec3 finest_grid_cell(vec3 local) {
+    local = clamp(local, vec3(0.0), vec3(1.0));
+    const uint full = 1u << MAX_LEVEL;
+    return min(uvec3(local * float(full)), uvec3(full - 1u));
+}
+
+// The cell at `level` that find_leaf() descends through for the point.
+uvec3 leaf_grid_cell(vec3 local, uint level) { return finest_grid_cell(local) >> (MAX_LEVEL - level); }
+
 // `local`: the point in root units. The same integer walk as find_leaf() in C++; the loop is
 // bounded by MAX_LEVEL whatever the data. Every child index is in range: the encoder builds
 // the nodes from a validated octree and checks them before upload.
 Leaf find_leaf(vec3 local) {
-    local = clamp(local, vec3(0.0), vec3(1.0));
-    const uint full = 1u << MAX_LEVEL;
-    uvec3 q = min(uvec3(local * float(full)), uvec3(full - 1u));
+    uvec3 q = finest_grid_cell(local);
     uvec3 e = q >> (MAX_LEVEL - ENTRY_LEVEL);
     uint entry = entry_at(e.x + ENTRY_SIDE * (e.y + ENTRY_SIDE * e.z));
     uint kind = entry_kind(entry);

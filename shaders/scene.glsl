@@ -29,18 +29,20 @@ float cell_exit(Leaf leaf, vec3 o, vec3 inv) {
 // every other walk stays exactly as it was.
 Leaf next_leaf(Leaf leaf, vec3 o, vec3 d, vec3 inv, float t, bool behind) {
     vec3 p = o + t * d;
-    if (!behind) {
-        Leaf next = find_leaf(p);
-        if (next.level != leaf.level || next.cell != leaf.cell) return next;
+    // find_leaf(p) gives this leaf again exactly where p's grid cell at the leaf's level is the
+    // leaf's. Tested without a descent, and with one find_leaf() for both cases: lavapipe runs
+    // both sides of a branch its 8 lanes take differently, so a second descent would cost
+    // every crossing.
+    if (behind || leaf_grid_cell(p, leaf.level) == leaf.cell) {
+        const float finest_half = 0.5 / float(1u << MAX_LEVEL);
+        vec3 cell_min = leaf.origin * leaf.size;
+        vec3 ca = (cell_min - o) * inv, cb = (cell_min + vec3(leaf.size) - o) * inv;
+        vec3 cf = max(ca, cb);
+        vec3 beyond = mix(cell_min - finest_half, cell_min + vec3(leaf.size) + finest_half, greaterThan(d, vec3(0.0)));
+        if (cf.x <= cf.y && cf.x <= cf.z) p.x = beyond.x;
+        else if (cf.y <= cf.z) p.y = beyond.y;
+        else p.z = beyond.z;
     }
-    const float finest_half = 0.5 / float(1u << MAX_LEVEL);
-    vec3 cell_min = leaf.origin * leaf.size;
-    vec3 ca = (cell_min - o) * inv, cb = (cell_min + vec3(leaf.size) - o) * inv;
-    vec3 cf = max(ca, cb);
-    vec3 beyond = mix(cell_min - finest_half, cell_min + vec3(leaf.size) + finest_half, greaterThan(d, vec3(0.0)));
-    if (cf.x <= cf.y && cf.x <= cf.z) p.x = beyond.x;
-    else if (cf.y <= cf.z) p.y = beyond.y;
-    else p.z = beyond.z;
     return find_leaf(p);
 }
 
