@@ -338,35 +338,36 @@ float accurate_row(vec4 row, vec3 p) {
     precise float q = s + e;
     return q;
 }
-vec3 world_to_root_accurate(uint i, vec3 p) {
-    return vec3(accurate_row(instance_vec4(i, 11u), p), accurate_row(instance_vec4(i, 12u), p),
-                accurate_row(instance_vec4(i, 13u), p));
+// rows: instance texels 11..13, the world-to-root map.
+vec3 world_to_root_accurate(vec4 rows[3], vec3 p) {
+    return vec3(accurate_row(rows[0], p), accurate_row(rows[1], p), accurate_row(rows[2], p));
 }
 
-// The value field_value() gives at a point (root units) and its gradient there (root units): the
-// reconstruction's own inside the root cube; outside it, along the axes on which the point lies
-// past the cube, the gradient of the way to the nearest boundary point, and the reconstruction's
-// along the others (the exact gradient of field_value's extension).
+// The value field_value() gives at a point (root units), to a float's rounding, and its gradient
+// there (root units), both from one cell_field() (cell_value() as well would evaluate the cell
+// twice): the reconstruction's own inside the root cube; outside it, along the axes on which the
+// point lies past the cube, the gradient of the way to the nearest boundary point, and the
+// reconstruction's along the others (the exact gradient of field_value's extension).
 vec4 field_value_and_gradient(vec3 local) {
     vec3 inside = clamp(local, vec3(0.0), vec3(1.0));
     Leaf leaf = find_leaf(inside);
     vec3 uvw = cell_uvw(leaf, inside);
     ValueCell cell = value_cell(load_cell(leaf), leaf.size);
-    vec3 gradient = cell_field(cell, uvw).yzw * leaf.scale;
+    vec4 field = cell_field(cell, uvw);
+    vec3 gradient = field.yzw * leaf.scale;
     vec3 out_of_cube = local - inside;
     float beyond = length(out_of_cube);
     if (beyond > 0.0) {
         bvec3 clamped = notEqual(out_of_cube, vec3(0.0));
         gradient = mix(gradient, out_of_cube / beyond, clamped);
     }
-    return vec4(cell_value(cell, uvw) + beyond, gradient);
+    return vec4(field.x + beyond, gradient);
 }
 
 // The world gradient of instance i's distance value(world_to_root(p)) * s, from the gradient in
-// root units: s times the transpose of the map's linear part (rows 11..13).
-vec3 world_gradient(uint i, vec3 root_gradient, float s) {
-    return (root_gradient.x * instance_vec4(i, 11u).xyz + root_gradient.y * instance_vec4(i, 12u).xyz +
-            root_gradient.z * instance_vec4(i, 13u).xyz) * s;
+// root units: s times the transpose of the map's linear part (rows: texels 11..13).
+vec3 world_gradient(vec4 rows[3], vec3 root_gradient, float s) {
+    return (root_gradient.x * rows[0].xyz + root_gradient.y * rows[1].xyz + root_gradient.z * rows[2].xyz) * s;
 }
 
 // The least world distance from p over the instances and its world gradient (vkadf/query.h): an
@@ -397,9 +398,11 @@ vec4 scene_distance(vec3 p, out uint nearest) {
         if (near && hi.w == BVH_LEAF) {
             uint k = lo.w;
             select_instance_adf(k);
-            vec4 field = field_value_and_gradient(world_to_root_accurate(k, p));
+            // The map's rows, read once for the point and for the gradient.
+            vec4 rows[3] = vec4[3](instance_vec4(k, 11u), instance_vec4(k, 12u), instance_vec4(k, 13u));
+            vec4 field = field_value_and_gradient(world_to_root_accurate(rows, p));
             float s = least_world_per_root(k);
-            vec4 d = vec4(field.x * s, world_gradient(k, field.yzw, s));
+            vec4 d = vec4(field.x * s, world_gradient(rows, field.yzw, s));
             // Under a map other than a similarity that is a lower bound of the world distance,
             // and so is the way to the box that holds the surface: the larger is the better one.
             if ((instance_texel(k, 0u).w & INSTANCE_SIMILARITY) == 0u && to_box > 0.0 && to_box > d.x)
