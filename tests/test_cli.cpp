@@ -293,6 +293,32 @@ TEST(Cli, BenchNoClearTimesTheClearLeavesTraced) {
     EXPECT_GE(double(traced["mean_steps"]), double(crossing["mean_steps"]));
 }
 
+// --host-lighting times the host-geometry pass once per input (not per tracer variant), under
+// the validation layer, and writes its times beside the tracer's.
+TEST(Cli, BenchHostLightingTimesThePassPerInput) {
+    const std::string dir = vkadf::test::temp_dir();
+    const std::string adf = dir + "/bunny.adf";
+    CliRun r = run_vkadf("build " + vkadf::test::sample_mesh() + " -o " + adf + " --max-level 6 --quiet");
+    ASSERT_EQ(r.status, 0) << r.output;
+    r = run_vkadf("bench " + adf +
+                  " --size 64x48 --frames 3 --warmup 1 --effects --host-lighting --validation --json " + dir +
+                  "/bench.json");
+    ASSERT_EQ(r.status, 0) << r.output;
+    EXPECT_NE(r.output.find("host lighting"), std::string::npos) << r.output;
+    const auto bench = nlohmann::json::parse(read_file(dir + "/bench.json"));
+    ASSERT_EQ(bench["modes"].size(), 2u);  // plain and +shadows+ao
+    ASSERT_EQ(bench["host_lighting"].size(), 1u);
+    const auto& pass = bench["host_lighting"][0];
+    EXPECT_EQ(pass["mode"], "pseudo-tricubic");
+    EXPECT_EQ(pass["frames"], 3);
+    EXPECT_EQ(pass["width"], 64);
+    EXPECT_EQ(pass["height"], 48);
+    EXPECT_GT(std::size_t(pass["plane_pixels"]), 64u * 48u / 4u);  // the plane fills much of the view
+    EXPECT_GT(double(pass["median_ms"]), 0.0);
+    EXPECT_GE(double(pass["p95_ms"]), double(pass["median_ms"]));
+    EXPECT_LE(double(pass["min_ms"]), double(pass["median_ms"]));
+}
+
 TEST(Cli, AFailedRunKeepsAnExistingOutput) {
     const std::string dir = vkadf::test::temp_dir();
     const std::string keep = dir + "/keep.png";

@@ -10,7 +10,7 @@ target_compile_options(vkadf_tool_options PRIVATE -Wall -Wextra)
 add_executable(vkadf_cli
   vkadf/main.cpp vkadf/cli.cpp vkadf/cmd_build.cpp vkadf/cmd_render.cpp vkadf/cmd_info.cpp
   vkadf/cmd_query.cpp vkadf/cmd_compare.cpp vkadf/cmd_bench.cpp vkadf/cmd_assemble.cpp vkadf/scene.cpp
-  vkadf/bench_replay.cpp)
+  vkadf/bench_replay.cpp vkadf/bench_host_lighting.cpp)
 set_target_properties(vkadf_cli PROPERTIES OUTPUT_NAME vkadf RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 target_link_libraries(vkadf_cli PRIVATE vkadf vkadf_tool_options nlohmann_json::nlohmann_json)
 target_include_directories(vkadf_cli PRIVATE ${CMAKE_SOURCE_DIR}/engine/src ${CMAKE_SOURCE_DIR})

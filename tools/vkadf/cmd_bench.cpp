@@ -8,6 +8,7 @@
 
 #include <unistd.h>
 
+#include "bench_host_lighting.h"
 #include "bench_replay.h"
 #include "cli.h"
 #include "scene.h"
@@ -29,7 +30,8 @@ struct BenchOptions {
     options::CameraOptions camera;
     TraceOptions trace;
     options::MeshBuild build;
-    bool validation = false, effects = false, no_cull = false, no_clear = false, replayable = false;
+    bool validation = false, effects = false, no_cull = false, no_clear = false, replayable = false,
+         host_lighting = false;
 };
 
 int run_bench(const BenchOptions& o) {
@@ -142,17 +144,18 @@ int run_bench(const BenchOptions& o) {
     const CornerPath device_corners = preferred_corner_path(ctx);
     auto tracer = Tracer::create(ctx);
     if (!tracer) return fail(tracer.message());
+    // Each input as the replay and host-lighting benches take it: its ADFs, instances and bounds.
+    std::vector<ReplayInput> replays;
+    for (const Input& input : inputs) {
+        ReplayInput r;
+        r.label = input.label;
+        r.adfs = input.scene ? std::span<const Adf>(input.scene->adfs) : std::span<const Adf>(&input.loaded.adf, 1);
+        r.instances = input.scene ? input.instances : std::vector<TraceInstance>{TraceInstance{}};
+        r.bbox_min = input.scene ? input.scene->bbox_min : input.loaded.adf.bbox_min;
+        r.bbox_max = input.scene ? input.scene->bbox_max : input.loaded.adf.bbox_max;
+        replays.push_back(std::move(r));
+    }
     if (o.replayable) {
-        std::vector<ReplayInput> replays;
-        for (const Input& input : inputs) {
-            ReplayInput r;
-            r.label = input.label;
-            r.adfs = input.scene ? std::span<const Adf>(input.scene->adfs) : std::span<const Adf>(&input.loaded.adf, 1);
-            r.instances = input.scene ? input.instances : std::vector<TraceInstance>{TraceInstance{}};
-            r.bbox_min = input.scene ? input.scene->bbox_min : input.loaded.adf.bbox_min;
-            r.bbox_max = input.scene ? input.scene->bbox_max : input.loaded.adf.bbox_max;
-            replays.push_back(std::move(r));
-        }
         ReplayBench bench{size, o.frames, o.warmup, o.camera.orbit, float(fov), o.trace};
         auto results = bench_replayable(ctx, *tracer.value(), replays, bench);
         if (!results) return fail(results.message());
@@ -353,8 +356,20 @@ int run_bench(const BenchOptions& o) {
     for (std::size_t k = 0; k < inputs.size(); ++k)
         std::printf("%s%s %.3f MiB", k ? ", " : "", inputs[k].label.c_str(), double(uploaded[k].second) / (1 << 20));
     std::printf(" (the device's choice: %s)\n", to_string(device_corners));
+    Json host_lighting;
+    if (o.host_lighting) {
+        // Once per input (its plain entry; the variants above change only the tracer).
+        std::vector<ReplayInput> plain;
+        for (std::size_t k = 0; k < inputs.size(); ++k)
+            if (!inputs[k].effects && inputs[k].cull && inputs[k].cross_clear && !inputs[k].corners)
+                plain.push_back(replays[k]);
+        auto timed = bench_host_lighting(ctx, plain, {size, o.frames, o.warmup, o.camera.orbit, float(fov)});
+        if (!timed) return fail(timed.message());
+        host_lighting = std::move(timed.value());
+    }
     if (!o.json.empty()) {
         Json out{{"device", ctx.device_name()}, {"device_corners", to_string(device_corners)}, {"modes", results}};
+        if (o.host_lighting) out["host_lighting"] = host_lighting;
         const std::string text = out.dump(2) + "\n";
         if (Result<void> s = write_file_atomically(o.json, std::vector<std::uint8_t>(text.begin(), text.end())); !s)
             return fail(s.message());
@@ -398,6 +413,10 @@ Command bench_command(CLI::App& vkadf) {
                   "time frames recorded once and replayed instead (record_replayable):\n"
                   "write_frame's CPU time and the GPU time of each stage, with the tiles\n"
                   "culled on the CPU (write_frame) and on the GPU (the recorded culling pass)");
+    app->add_flag("--host-lighting", o->host_lighting,
+                  "also time the host-geometry pass (HostLighting::record, shadows and\n"
+                  "occlusion) on a ground plane under each input, at the same size:\n"
+                  "median, p95 and min GPU time (JSON: \"host_lighting\")");
     app->add_option("--json", o->json, "also write the results as JSON")->type_name("OUT.json");
     app->add_option("--corners", o->corners,
                     "comma-separated corner paths (hash, image): each input once per path,\n"
