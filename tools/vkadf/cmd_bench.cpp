@@ -29,7 +29,8 @@ struct BenchOptions {
     options::CameraOptions camera;
     TraceOptions trace;
     options::MeshBuild build;
-    bool validation = false, effects = false, no_cull = false, no_clear = false, replayable = false;
+    bool validation = false, effects = false, effects_each = false, no_cull = false, no_clear = false,
+         replayable = false;
 };
 
 int run_bench(const BenchOptions& o) {
@@ -47,7 +48,7 @@ int run_bench(const BenchOptions& o) {
     struct Input {
         std::string label;
         LoadedAdf loaded;
-        bool effects = false;
+        bool shadows = false, occlusion = false;
         bool cull = true;
         bool cross_clear = true;
         std::optional<CornerPath> corners = std::nullopt;  // unset: the device's choice
@@ -93,8 +94,23 @@ int run_bench(const BenchOptions& o) {
         for (std::size_t i = 0; i < plain; ++i) {
             Input effects = inputs[i];
             effects.label += "+shadows+ao";
-            effects.effects = true;
+            effects.shadows = effects.occlusion = true;
             inputs.push_back(std::move(effects));
+        }
+    }
+    if (o.effects_each) {
+        // After the combined effects, so that the first "+shadows" entry stays the one
+        // scripts/bench-scenes.sh reads.
+        const std::size_t plain = inputs.size();
+        for (std::size_t i = 0; i < plain; ++i) {
+            if (inputs[i].shadows || inputs[i].occlusion) continue;
+            Input shadows = inputs[i], occlusion = inputs[i];
+            shadows.label += "+shadows";
+            shadows.shadows = true;
+            occlusion.label += "+ao";
+            occlusion.occlusion = true;
+            inputs.push_back(std::move(shadows));
+            inputs.push_back(std::move(occlusion));
         }
     }
     if (o.no_cull) {
@@ -225,8 +241,8 @@ int run_bench(const BenchOptions& o) {
             option.instance = inputs[k].scene != nullptr;  // the instances each ray entered
             option.max_steps = o.trace.max_steps;
             option.hit_epsilon = o.trace.hit_epsilon;
-            option.soft_shadows = inputs[k].effects;
-            option.ambient_occlusion = inputs[k].effects;
+            option.soft_shadows = inputs[k].shadows;
+            option.ambient_occlusion = inputs[k].occlusion;
             option.cull_tiles = inputs[k].cull;
             option.cross_clear_leaves = inputs[k].cross_clear;
             // Statistics from one read-back frame; timings from frames that only render.
@@ -388,6 +404,9 @@ Command bench_command(CLI::App& vkadf) {
                          "N views evenly around the model instead of one camera");
     options::add_trace_options(*app, o->trace);
     app->add_flag("--effects", o->effects, "also time each input with soft shadows and ambient occlusion");
+    app->add_flag("--effects-each", o->effects_each,
+                  "also time each input with soft shadows alone and with ambient occlusion alone\n"
+                  "(where the effects' time goes)");
     app->add_flag("--no-cull", o->no_cull,
                   "also time each input with every tile traced (tile culling off:\n"
                   "the same image, the cost of rays that cannot reach the model)");
