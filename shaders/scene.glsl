@@ -156,7 +156,9 @@ float others_distance(vec3 p, uint skip, float best) {
 // The BVH leaves (node indices) of the instances other than `skip` whose boxes come nearer to p
 // than `reach`, in the order others_distance() walks them, and false where there are more than
 // NEAR_LEAVES: what an occlusion estimate's reads can find, gathered by one walk for all of them.
-const uint NEAR_LEAVES = 8u;
+// 32: at 1,000 instances in the benchmark scene 8 overflowed at 74 % of the hit pixels, 32 at none
+// (docs/performance-log.md).
+const uint NEAR_LEAVES = 32u;
 bool near_leaves(vec3 p, uint skip, float reach, out uint leaves[NEAR_LEAVES], out uint count) {
     const uint instances = scene_instances;
     uint stack[BVH_MAX_DEPTH];
