@@ -6,6 +6,8 @@
 #include <cmath>
 #include <limits>
 #include <random>
+#include <span>
+#include <vector>
 
 #include <glm/gtc/matrix_transform.hpp>
 #include <gtest/gtest.h>
@@ -415,3 +417,78 @@ INSTANTIATE_TEST_SUITE_P(Effects, InstancesShadowAndOccludeEachOther, testing::V
                          [](const testing::TestParamInfo<double>& info) {
                              return info.param == 5.0 ? std::string("OnASphere") : std::string("OnAFlatEllipsoid");
                          });
+
+// A point with more instances near it than occlusion_estimate()'s one walk used to gather (8):
+// twelve coincident copies of a sphere over a ground must occlude as one copy does, the ground
+// byte for byte (its reads meet twelve equal distances where they met one), the sphere within
+// rounding (there its own field is read in root units, the copies' through the world).
+TEST(Effects, OcclusionOfCoincidentCopiesIsThatOfOne) {
+    const glm::dvec3 centre(0.2, -0.1, 0.3);
+    const double radius = 0.7;
+    auto oracle = make_sphere_oracle(centre, radius);
+    ASSERT_TRUE(oracle.ok());
+    BuildParams params;
+    params.max_level = 6;
+    auto built = build_adf(*oracle.value(), params);
+    ASSERT_TRUE(built.ok());
+    auto context = test::validated_context();
+    ASSERT_TRUE(context);
+    auto gpu = upload_adf(*context, built.value());
+    ASSERT_TRUE(gpu.ok()) << gpu.message();
+    GpuAdf gpu_adf = gpu.value();
+    {
+        test::Offscreen rig = test::offscreen(*context, kSize, kSize);
+        ASSERT_TRUE(rig.renderer);
+        glm::dmat4 ground = glm::translate(glm::dmat4(1.0), glm::dvec3(0.0, -radius - 0.005 - 5.0 * radius, 0.0));
+        ground = glm::scale(ground, glm::dvec3(5.0, 5.0, 5.0));
+        ground = glm::translate(ground, -centre);
+        const glm::dmat4 ball = glm::translate(glm::dmat4(1.0), -centre);
+        constexpr std::size_t kCopies = 12;
+        std::vector<TraceInstance> copies = {{0, ground, 1, glm::vec3(1.0f)}};
+        for (std::size_t k = 0; k < kCopies; ++k) copies.push_back({0, ball, 2, glm::vec3(1.0f)});
+        Camera camera;
+        camera.eye = glm::vec3(0.6f, 1.2f, 4.0f);
+        camera.target = glm::vec3(0.0f, -0.7f, 0.0f);
+        const TraceCamera trace = trace_camera(camera, kSize, kSize);
+        TraceOptions options;
+        options.instance = true;
+        options.view = View::occlusion;
+        auto render = [&](std::span<const TraceInstance> instances) {
+            auto frame = rig.renderer->render(gpu_adf, trace, options, instances);
+            EXPECT_TRUE(frame.ok()) << frame.message();
+            return std::move(frame.value());
+        };
+        const Frame one = render({copies.data(), 2}), many = render(copies);
+        std::size_t ground_pixels = 0, ground_differ = 0, ground_occluded = 0, ball_pixels = 0, ball_off = 0;
+        std::size_t hit_differ = 0;
+        for (std::size_t px = 0; px < std::size_t(kSize) * kSize; ++px) {
+            // Rays that pass the sphere's box meet all twelve copies, whose steps count against one
+            // budget: a few of them run out before they reach the ground (trace_scene).
+            const std::uint32_t id = layout::instance_target_id(one.instance[px]);
+            if (layout::instance_target_id(many.instance[px]) != id) {
+                ++hit_differ;
+                continue;
+            }
+            const int a = one.colour[4 * px], b = many.colour[4 * px];
+            if (id == 1) {
+                ++ground_pixels;
+                ground_differ += a != b;
+                ground_occluded += a < 230;
+            } else if (id == 2) {
+                ++ball_pixels;
+                ball_off += std::abs(a - b) > 2;
+            }
+        }
+        std::printf(
+            "ground: %zu pixels, %zu occluded by the sphere, %zu differ; sphere: %zu pixels, %zu off by more "
+            "than 2/255; another instance hit: %zu\n",
+            ground_pixels, ground_occluded, ground_differ, ball_pixels, ball_off, hit_differ);
+        EXPECT_GT(ground_occluded, 300u) << "the test must reach points with all the copies near";
+        EXPECT_EQ(ground_differ, 0u);
+        EXPECT_GT(ball_pixels, 1000u);
+        EXPECT_EQ(ball_off, 0u);
+        EXPECT_LT(hit_differ, ground_pixels / 50);
+    }
+    destroy_gpu_adf(*context, gpu_adf);
+    test::expect_validation_clean(*context);
+}
