@@ -466,7 +466,7 @@ VKADF_CONST INSTANCE_SIMILARITY = 1u;  // a rotation, translation and uniform sc
 // The BVH: BVH_NODE_TEXELS uvec4 texels per node, depth first, node 0 the root:
 //  0: f xyz bounds min (world); w: the right child's index (internal) or the instance (leaf)
 //  1: f xyz bounds max; w: BVH_LEAF for a leaf, else 0 (the left child is the next node)
-// Its depth is at most BVH_MAX_DEPTH (the builder splits at medians), so the walk's stack fits.
+// Its depth is at most BVH_MAX_DEPTH levels of nodes (the builder keeps to it), so the walk's stack fits.
 VKADF_CONST BVH_NODE_TEXELS = 2u;
 VKADF_CONST BVH_LEAF = 1u;
 VKADF_CONST BVH_MAX_DEPTH = 32u;

@@ -8,6 +8,7 @@
 #include <limits>
 #include <random>
 #include <set>
+#include <string>
 
 #include <glm/gtc/matrix_transform.hpp>
 #include <gtest/gtest.h>
@@ -557,8 +558,45 @@ TEST(Scene, GpuTileCullingNeverDropsATileTheCpuTraces) {
     test::expect_validation_clean(context);
 }
 
-// The BVH bounds every instance in a node on the path to its leaf, and stays shallow.
-TEST(Scene, TheBvhHoldsEveryBoxAndStaysShallow) {
+// The BVH bounds every instance in a node on the path to its leaf, holds each in exactly one
+// leaf, and stays within BVH_MAX_DEPTH levels (the walks' stacks).
+void expect_valid_bvh(const std::vector<glm::dvec3>& lo, const std::vector<glm::dvec3>& hi, const std::string& what) {
+    const std::size_t count = lo.size();
+    const std::vector<glm::uvec4> nodes = build_bvh(lo, hi);
+    ASSERT_EQ(nodes.size(), layout::BVH_NODE_TEXELS * (2 * count - 1)) << what;
+    std::vector<int> found(count, 0);
+    struct Item {
+        std::uint32_t node, depth;
+    };
+    std::vector<Item> stack{{0, 1}};
+    std::uint32_t deepest = 0;
+    auto box = [&](std::uint32_t n, int k) { return glm::uintBitsToFloat(glm::uvec3(nodes[2 * n + k])); };
+    while (!stack.empty()) {
+        const Item item = stack.back();
+        stack.pop_back();
+        deepest = std::max(deepest, item.depth);
+        const glm::uvec4 a = nodes[2 * item.node], b = nodes[2 * item.node + 1];
+        if (b.w == layout::BVH_LEAF) {
+            ASSERT_LT(a.w, count) << what;
+            ++found[a.w];
+            EXPECT_TRUE(glm::all(glm::lessThanEqual(box(item.node, 0), glm::vec3(lo[a.w])))) << what;
+            EXPECT_TRUE(glm::all(glm::greaterThanEqual(box(item.node, 1), glm::vec3(hi[a.w])))) << what;
+            continue;
+        }
+        ASSERT_EQ(b.w, 0u) << what;
+        ASSERT_GT(a.w, item.node + 1) << what;
+        ASSERT_LT(std::size_t(a.w), nodes.size() / layout::BVH_NODE_TEXELS) << what;
+        for (std::uint32_t child : {item.node + 1, a.w}) {
+            EXPECT_TRUE(glm::all(glm::lessThanEqual(box(item.node, 0), box(child, 0)))) << what;
+            EXPECT_TRUE(glm::all(glm::greaterThanEqual(box(item.node, 1), box(child, 1)))) << what;
+            stack.push_back({child, item.depth + 1});
+        }
+    }
+    for (std::size_t i = 0; i < count; ++i) ASSERT_EQ(found[i], 1) << what << ": instance " << i;
+    EXPECT_LE(deepest, layout::BVH_MAX_DEPTH) << what;
+}
+
+TEST(Scene, TheBvhHoldsEveryBoxOnceAndStaysWithinItsDepth) {
     std::mt19937 random(5);
     std::uniform_real_distribution<double> unit(-100.0, 100.0);
     for (std::size_t count : {1u, 2u, 3u, 7u, 1000u, 10000u}) {
@@ -568,36 +606,30 @@ TEST(Scene, TheBvhHoldsEveryBoxAndStaysShallow) {
             lo.push_back(c - 0.5);
             hi.push_back(c + 1.5);
         }
-        const std::vector<glm::uvec4> nodes = build_bvh(lo, hi);
-        ASSERT_EQ(nodes.size(), layout::BVH_NODE_TEXELS * (2 * count - 1));
-        std::vector<int> found(count, 0);
-        struct Item {
-            std::uint32_t node, depth;
-        };
-        std::vector<Item> stack{{0, 1}};
-        std::uint32_t deepest = 0;
-        auto box = [&](std::uint32_t n, int k) { return glm::uintBitsToFloat(glm::uvec3(nodes[2 * n + k])); };
-        while (!stack.empty()) {
-            const Item item = stack.back();
-            stack.pop_back();
-            deepest = std::max(deepest, item.depth);
-            const glm::uvec4 a = nodes[2 * item.node], b = nodes[2 * item.node + 1];
-            if (b.w == layout::BVH_LEAF) {
-                ASSERT_LT(a.w, count);
-                ++found[a.w];
-                EXPECT_TRUE(glm::all(glm::lessThanEqual(box(item.node, 0), glm::vec3(lo[a.w]))));
-                EXPECT_TRUE(glm::all(glm::greaterThanEqual(box(item.node, 1), glm::vec3(hi[a.w]))));
-                continue;
-            }
-            for (std::uint32_t child : {item.node + 1, a.w}) {
-                EXPECT_TRUE(glm::all(glm::lessThanEqual(box(item.node, 0), box(child, 0))));
-                EXPECT_TRUE(glm::all(glm::greaterThanEqual(box(item.node, 1), box(child, 1))));
-                stack.push_back({child, item.depth + 1});
-            }
+        expect_valid_bvh(lo, hi, "random " + std::to_string(count));
+        // Degenerate: all boxes equal (no split separates them).
+        expect_valid_bvh(std::vector<glm::dvec3>(count, lo[0]), std::vector<glm::dvec3>(count, hi[0]),
+                         "equal " + std::to_string(count));
+        // All on a line, some of them equal.
+        std::vector<glm::dvec3> line_lo, line_hi;
+        for (std::size_t i = 0; i < count; ++i) {
+            const glm::dvec3 c(double(i % 97), 0.0, 0.0);
+            line_lo.push_back(c - 0.25);
+            line_hi.push_back(c + 0.25);
         }
-        for (int f : found) EXPECT_EQ(f, 1);
-        EXPECT_LE(deepest, std::uint32_t(std::ceil(std::log2(double(count)))) + 1) << count;
-        EXPECT_LE(deepest, layout::BVH_MAX_DEPTH);
+        expect_valid_bvh(line_lo, line_hi, "line " + std::to_string(count));
+    }
+    // The surface area heuristic's worst case: boxes on a line whose sizes grow geometrically, so
+    // that peeling the largest off one at a time is always the cheapest split; the depth bound
+    // must still hold (the builder falls back to medians when it would not).
+    for (std::size_t count : {std::size_t(64), std::size_t(1000), std::size_t(1) << 17}) {
+        std::vector<glm::dvec3> lo, hi;
+        for (std::size_t i = 0; i < count; ++i) {
+            const double size = std::ldexp(1.0, int(i % 200) - 100);
+            lo.push_back(glm::dvec3(size, 0.0, 0.0));
+            hi.push_back(glm::dvec3(3.0 * size, size, size));
+        }
+        expect_valid_bvh(lo, hi, "geometric " + std::to_string(count));
     }
 }
 

@@ -74,16 +74,121 @@ bool is_similarity(const glm::dmat4& m) {
            glm::determinant(glm::dmat3(m)) > 0.0;
 }
 
+// Levels of nodes a subtree of `count` boxes split at medians takes: 1 + ceil(log2(count)).
+std::uint32_t median_levels(std::size_t count) {
+    std::uint32_t levels = 1;
+    while ((std::size_t(1) << (levels - 1)) < count) ++levels;
+    return levels;
+}
+
+// Half the surface area of a box: what the surface area heuristic weighs a child by (the chance
+// that a ray through the parent enters it, up to the parent's constant).
+float half_area(const glm::vec3& lo, const glm::vec3& hi) {
+    const glm::vec3 e = glm::max(hi - lo, glm::vec3(0.0f));
+    return e.x * e.y + e.y * e.z + e.z * e.x;
+}
+
+// The boxes a BVH is built over, and in floats, for the split costs, with their centres.
+struct BvhInput {
+    const std::vector<glm::dvec3>& box_min;
+    const std::vector<glm::dvec3>& box_max;
+    std::vector<glm::vec3> lo, hi, centre;
+};
+
+// A binned split of items [first, last) by the surface area heuristic: the centres binned in
+// kSahBins along each axis (one pass for all three), the split between bins with the least sum
+// of child area times child count. Only splits that keep the subtree within BVH_MAX_DEPTH
+// (`depth`: this node's level, the root's 1) count: each child must still fit a median split
+// below it. Returns the first item of the right child, or `first` where no bin split is allowed
+// (all centres in one bin, none fits the depth, or the node is small).
+constexpr int kSahBins = 12;
+// Nodes of at most kSahLeast items split at the median: binning every node made build_bvh ~4x
+// the median build's time at 1,000 boxes (the bins' fixed cost per node), this ~2x; the build
+// runs on the CPU every frame.
+constexpr std::size_t kSahLeast = 8;
+std::size_t sah_split(std::vector<std::uint32_t>& items, std::size_t first, std::size_t last, std::uint32_t depth,
+                      const glm::vec3& centre_lo, const glm::vec3& centre_hi, const BvhInput& in) {
+    // (A spread that overflows, from hostile far-apart boxes, is left to the median.)
+    const glm::vec3 spread = centre_hi - centre_lo;
+    bool usable[3];
+    glm::vec3 bins_per_unit(0.0f);
+    for (int axis = 0; axis < 3; ++axis) {
+        usable[axis] = spread[axis] > 0.0 && std::isfinite(spread[axis]);
+        if (usable[axis]) bins_per_unit[axis] = float(kSahBins) / spread[axis];
+    }
+    if (!usable[0] && !usable[1] && !usable[2]) return first;
+    if (last - first <= kSahLeast) return first;
+    auto bin_of = [&](std::uint32_t item, int axis) {
+        const float scaled = (in.centre[item][axis] - centre_lo[axis]) * bins_per_unit[axis];
+        return int(std::clamp(scaled, 0.0f, float(kSahBins - 1)));
+    };
+    std::size_t count[3][kSahBins] = {};
+    glm::vec3 lo[3][kSahBins], hi[3][kSahBins];
+    for (int axis = 0; axis < 3; ++axis)
+        for (int b = 0; b < kSahBins; ++b) {
+            lo[axis][b] = glm::vec3(HUGE_VALF);
+            hi[axis][b] = glm::vec3(-HUGE_VALF);
+        }
+    for (std::size_t k = first; k < last; ++k) {
+        const std::uint32_t item = items[k];
+        for (int axis = 0; axis < 3; ++axis) {
+            if (!usable[axis]) continue;
+            const int b = bin_of(item, axis);
+            ++count[axis][b];
+            lo[axis][b] = glm::min(lo[axis][b], in.lo[item]);
+            hi[axis][b] = glm::max(hi[axis][b], in.hi[item]);
+        }
+    }
+    float best_cost = HUGE_VALF;
+    int best_axis = -1, best_bin = 0;
+    for (int axis = 0; axis < 3; ++axis) {
+        if (!usable[axis]) continue;
+        // right_cost[b], right_count[b]: area times count, and count, of bins [b, kSahBins).
+        float right_cost[kSahBins];
+        std::size_t right_count[kSahBins];
+        glm::vec3 r_lo(HUGE_VALF), r_hi(-HUGE_VALF);
+        std::size_t r_count = 0;
+        for (int b = kSahBins - 1; b > 0; --b) {
+            r_lo = glm::min(r_lo, lo[axis][b]);
+            r_hi = glm::max(r_hi, hi[axis][b]);
+            r_count += count[axis][b];
+            right_count[b] = r_count;
+            right_cost[b] = r_count ? half_area(r_lo, r_hi) * float(r_count) : 0.0f;
+        }
+        glm::vec3 l_lo(HUGE_VALF), l_hi(-HUGE_VALF);
+        std::size_t l_count = 0;
+        for (int b = 0; b + 1 < kSahBins; ++b) {  // split between bin b and b + 1
+            l_lo = glm::min(l_lo, lo[axis][b]);
+            l_hi = glm::max(l_hi, hi[axis][b]);
+            l_count += count[axis][b];
+            const std::size_t r = right_count[b + 1];
+            if (l_count == 0 || r == 0) continue;
+            if (depth + median_levels(std::max(l_count, r)) > L::BVH_MAX_DEPTH) continue;
+            const float cost = half_area(l_lo, l_hi) * float(l_count) + right_cost[b + 1];
+            if (cost < best_cost) {
+                best_cost = cost;
+                best_axis = axis;
+                best_bin = b;
+            }
+        }
+    }
+    if (best_axis < 0) return first;
+    const auto middle = std::partition(items.begin() + std::ptrdiff_t(first), items.begin() + std::ptrdiff_t(last),
+                                       [&](std::uint32_t item) { return bin_of(item, best_axis) <= best_bin; });
+    return std::size_t(middle - items.begin());
+}
+
 void build_node(std::vector<glm::uvec4>& nodes, std::vector<std::uint32_t>& items, std::size_t first, std::size_t last,
-                const std::vector<glm::dvec3>& box_min, const std::vector<glm::dvec3>& box_max) {
+                std::uint32_t depth, const BvhInput& in) {
+    const std::vector<glm::dvec3>&box_min = in.box_min, &box_max = in.box_max;
     const std::size_t node = nodes.size() / L::BVH_NODE_TEXELS;
-    glm::dvec3 lo(HUGE_VAL), hi(-HUGE_VAL), centre_lo(HUGE_VAL), centre_hi(-HUGE_VAL);
+    glm::dvec3 lo(HUGE_VAL), hi(-HUGE_VAL);
+    glm::vec3 centre_lo(HUGE_VALF), centre_hi(-HUGE_VALF);
     for (std::size_t k = first; k < last; ++k) {
         lo = glm::min(lo, box_min[items[k]]);
         hi = glm::max(hi, box_max[items[k]]);
-        const glm::dvec3 centre = 0.5 * (box_min[items[k]] + box_max[items[k]]);
-        centre_lo = glm::min(centre_lo, centre);
-        centre_hi = glm::max(centre_hi, centre);
+        centre_lo = glm::min(centre_lo, in.centre[items[k]]);
+        centre_hi = glm::max(centre_hi, in.centre[items[k]]);
     }
     glm::vec3 flo, fhi;
     float_box(lo, hi, flo, fhi);
@@ -94,18 +199,23 @@ void build_node(std::vector<glm::uvec4>& nodes, std::vector<std::uint32_t>& item
         nodes[L::BVH_NODE_TEXELS * node + 1].w = L::BVH_LEAF;
         return;
     }
-    const glm::dvec3 extent = centre_hi - centre_lo;
-    const int axis = extent.x >= extent.y && extent.x >= extent.z ? 0 : (extent.y >= extent.z ? 1 : 2);
-    const std::size_t middle = first + (last - first) / 2;
-    std::nth_element(items.begin() + std::ptrdiff_t(first), items.begin() + std::ptrdiff_t(middle),
-                     items.begin() + std::ptrdiff_t(last), [&](std::uint32_t a, std::uint32_t b) {
-                         const double ca = box_min[a][axis] + box_max[a][axis],
-                                      cb = box_min[b][axis] + box_max[b][axis];
-                         return ca < cb || (ca == cb && a < b);
-                     });
-    build_node(nodes, items, first, middle, box_min, box_max);
+    std::size_t middle = sah_split(items, first, last, depth, centre_lo, centre_hi, in);
+    if (middle == first) {
+        // No bin split (equal centres, or the depth bound): the median of the centres along the
+        // widest axis, which always fits the bound (the children take one level fewer).
+        const glm::vec3 extent = centre_hi - centre_lo;
+        const int axis = extent.x >= extent.y && extent.x >= extent.z ? 0 : (extent.y >= extent.z ? 1 : 2);
+        middle = first + (last - first) / 2;
+        std::nth_element(items.begin() + std::ptrdiff_t(first), items.begin() + std::ptrdiff_t(middle),
+                         items.begin() + std::ptrdiff_t(last), [&](std::uint32_t a, std::uint32_t b) {
+                             const double ca = box_min[a][axis] + box_max[a][axis],
+                                          cb = box_min[b][axis] + box_max[b][axis];
+                             return ca < cb || (ca == cb && a < b);
+                         });
+    }
+    build_node(nodes, items, first, middle, depth + 1, in);
     nodes[L::BVH_NODE_TEXELS * node].w = std::uint32_t(nodes.size() / L::BVH_NODE_TEXELS);
-    build_node(nodes, items, middle, last, box_min, box_max);
+    build_node(nodes, items, middle, last, depth + 1, in);
 }
 
 }  // namespace
@@ -137,7 +247,13 @@ std::vector<glm::uvec4> build_bvh(const std::vector<glm::dvec3>& box_min, const 
     std::iota(items.begin(), items.end(), 0u);
     if (items.empty()) return nodes;
     nodes.reserve(L::BVH_NODE_TEXELS * (2 * items.size() - 1));
-    build_node(nodes, items, 0, items.size(), box_min, box_max);
+    BvhInput in{box_min, box_max, {}, {}, {}};
+    for (std::size_t k = 0; k < box_min.size(); ++k) {
+        in.lo.emplace_back(box_min[k]);
+        in.hi.emplace_back(box_max[k]);
+        in.centre.emplace_back(0.5 * (box_min[k] + box_max[k]));
+    }
+    build_node(nodes, items, 0, items.size(), 1, in);
     return nodes;
 }
 

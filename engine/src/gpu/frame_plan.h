@@ -49,8 +49,9 @@ void occupied_world_box(const glm::dmat4& root_to_world, const glm::dvec3& occup
 // A box as the BVH holds it, in floats rounded outwards (so that it never loses a point).
 void float_box(const glm::dvec3& lo, const glm::dvec3& hi, glm::vec3& flo, glm::vec3& fhi);
 
-// A BVH over boxes, in the layout of shaders/layout.h: split at the median of the centres along
-// the widest axis, so its depth is at most ceil(log2(count)) + 1; leaves hold one box each.
+// A BVH over boxes, in the layout of shaders/layout.h: binned surface area heuristic splits
+// (median splits where no bin split exists or fits), at most BVH_MAX_DEPTH levels of nodes for
+// any count up to MAX_INSTANCES; leaves hold one box each.
 std::vector<glm::uvec4> build_bvh(const std::vector<glm::dvec3>& box_min, const std::vector<glm::dvec3>& box_max);
 
 // The tile list of a frame (layout.h, "The tile list"): the tiles to trace, then the tiles of
