@@ -216,16 +216,22 @@ bool next_instance(vec3 inv, float d_length, float best_t, uint instances, inout
         bool enters = span.x * d_length < best_t;
         if (enters && hi.w != BVH_LEAF && top < BVH_MAX_DEPTH) {
             // The nearer child first: once it holds a hit, the farther one (tested again when it
-            // comes off the stack) is passed over where it starts beyond that hit.
+            // comes off the stack) is passed over where it starts beyond that hit. A child the
+            // ray does not enter before the nearest hit so far is not visited at all: the hit
+            // only comes nearer, so its own test would fail too, after a pass of the loop (and of
+            // the ray's whole SIMD group) for nothing.
             uint left = node + 1u, right = lo.w;
             float s_left = box_entry(uintBitsToFloat(texelFetch(bvh_texels, int(BVH_NODE_TEXELS * left)).xyz),
                                      uintBitsToFloat(texelFetch(bvh_texels, int(BVH_NODE_TEXELS * left + 1u)).xyz), inv);
             float s_right = box_entry(uintBitsToFloat(texelFetch(bvh_texels, int(BVH_NODE_TEXELS * right)).xyz),
                                       uintBitsToFloat(texelFetch(bvh_texels, int(BVH_NODE_TEXELS * right + 1u)).xyz), inv);
-            bool right_first = s_right < s_left;
-            stack[top++] = right_first ? left : right;
-            node = right_first ? right : left;
-            continue;
+            bool left_enters = s_left * d_length < best_t, right_enters = s_right * d_length < best_t;
+            if (left_enters || right_enters) {
+                bool right_first = right_enters && (!left_enters || s_right < s_left);
+                if (left_enters && right_enters) stack[top++] = right_first ? left : right;
+                node = right_first ? right : left;
+                continue;
+            }
         }
         bool found = enters && hi.w == BVH_LEAF;
         if (found) {
