@@ -201,8 +201,9 @@ void build_node(std::vector<glm::uvec4>& nodes, std::vector<std::uint32_t>& item
     }
     std::size_t middle = sah_split(items, first, last, depth, centre_lo, centre_hi, in);
     if (middle == first) {
-        // No bin split (equal centres, or the depth bound): the median of the centres along the
-        // widest axis, which always fits the bound (the children take one level fewer).
+        // No bin split (a small node, centres in one bin, or the depth bound): the median of the
+        // centres along the widest axis, which always fits the bound (the children take one level
+        // fewer).
         const glm::vec3 extent = centre_hi - centre_lo;
         const int axis = extent.x >= extent.y && extent.x >= extent.z ? 0 : (extent.y >= extent.z ? 1 : 2);
         middle = first + (last - first) / 2;
