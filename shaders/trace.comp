@@ -202,10 +202,11 @@ struct SceneHit {
 // The walk is a loop of its own, apart from the tracing: lavapipe runs 8 rays in lock-step, and
 // a ray that walks nodes while another traces an instance would make the group trace once for
 // each ray's instances in turn; walking first, every ray of the group traces its next instance
-// in the same pass.
-bool next_instance(vec3 inv, float d_length, float best_t, uint instances, inout uint node,
-                   inout uint stack[BVH_MAX_DEPTH], inout uint top, inout uint visited, out uint instance,
-                   out vec2 instance_span) {
+// in the same pass. The walk's stack is the invocation's own global, not a parameter: lavapipe
+// would copy an inout array in and out at every call.
+uint walk_stack[BVH_MAX_DEPTH];
+bool next_instance(vec3 inv, float d_length, float best_t, uint instances, inout uint node, inout uint top,
+                   inout uint visited, out uint instance, out vec2 instance_span) {
     instance = INSTANCE_MISS;
     instance_span = vec2(0.0);
     while (visited < 2u * instances) {
@@ -228,7 +229,7 @@ bool next_instance(vec3 inv, float d_length, float best_t, uint instances, inout
             bool left_enters = s_left * d_length < best_t, right_enters = s_right * d_length < best_t;
             if (left_enters || right_enters) {
                 bool right_first = right_enters && (!left_enters || s_right < s_left);
-                if (left_enters && right_enters) stack[top++] = right_first ? left : right;
+                if (left_enters && right_enters) walk_stack[top++] = right_first ? left : right;
                 node = right_first ? right : left;
                 continue;
             }
@@ -241,7 +242,7 @@ bool next_instance(vec3 inv, float d_length, float best_t, uint instances, inout
         if (top == 0u) {
             visited = 2u * instances;  // the walk is over
         } else {
-            node = stack[--top];
+            node = walk_stack[--top];
         }
         if (found) return true;
     }
@@ -263,10 +264,11 @@ SceneHit trace_scene(vec3 D, float x, float y) {
     const float d_length = length(D);
     vec3 inv = safe_inverse(D);
     uint steps = 0u, cells = 0u;
-    uint stack[BVH_MAX_DEPTH];
     uint top = 0u, node = 0u, visited = 0u, i;
     vec2 span;
-    while (steps < max_steps && next_instance(inv, d_length, best.t, instances, node, stack, top, visited, i, span)) {
+    // A loop that tests at its end: lavapipe runs a loop's body, masked, as long as one lane of
+    // the group is in it, and a test at the top would run the whole trace once more, for no lane.
+    if (next_instance(inv, d_length, best.t, instances, node, top, visited, i, span)) do {
         float world_per_root;
         vec3 d = instance_ray(i, x, y, D, world_per_root);
         vec3 o = instance_vec4(i, 0u).xyz;
@@ -276,6 +278,7 @@ SceneHit trace_scene(vec3 D, float x, float y) {
         // the world box the BVH holds where the instance is rotated: a ray that misses it is
         // not traced at all.
         float t_start = 0.0, t_limit = best.t / world_per_root;  // +inf until something is hit
+        bool traced = true;
         if (instances > 1u) {
             t_start = max(span.x * d_length / world_per_root - 1e-4, 0.0);
             t_limit = min(t_limit, span.y * d_length / world_per_root + 1e-4);
@@ -283,20 +286,22 @@ SceneHit trace_scene(vec3 D, float x, float y) {
             vec3 ta = (instance_vec4(i, 14u).xyz - 1e-4 - o) * inv_d, tb = (instance_vec4(i, 15u).xyz + 1e-4 - o) * inv_d;
             vec3 tn = min(ta, tb), tf = max(ta, tb);
             t_limit = min(t_limit, min(min(tf.x, tf.y), tf.z));
-            if (max(max(max(tn.x, tn.y), tn.z), t_start) > t_limit) continue;
+            traced = max(max(max(tn.x, tn.y), tn.z), t_start) <= t_limit;
         }
-        ++best.visits;
-        select_instance_adf(i);
-        Hit h = trace(o, d, t_start, t_limit, max_steps - steps);
-        steps += h.steps;
-        cells += h.cells;
-        if (h.hit && h.t * world_per_root < best.t) {
-            best.hit = h;
-            best.instance = i;
-            best.t = h.t * world_per_root;
-            best.direction = d;
+        if (traced) {
+            ++best.visits;
+            select_instance_adf(i);
+            Hit h = trace(o, d, t_start, t_limit, max_steps - steps);
+            steps += h.steps;
+            cells += h.cells;
+            if (h.hit && h.t * world_per_root < best.t) {
+                best.hit = h;
+                best.instance = i;
+                best.t = h.t * world_per_root;
+                best.direction = d;
+            }
         }
-    }
+    } while (steps < max_steps && next_instance(inv, d_length, best.t, instances, node, top, visited, i, span));
     best.hit.steps = steps;
     best.hit.cells = cells;
     return best;

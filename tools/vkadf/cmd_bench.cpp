@@ -376,7 +376,8 @@ int run_bench(const BenchOptions& o) {
         // Once per input (its plain entry; the variants above change only the tracer).
         std::vector<ReplayInput> plain;
         for (std::size_t k = 0; k < inputs.size(); ++k)
-            if (!inputs[k].shadows && !inputs[k].occlusion && inputs[k].cull && inputs[k].cross_clear && !inputs[k].corners)
+            if (!inputs[k].shadows && !inputs[k].occlusion && inputs[k].cull && inputs[k].cross_clear &&
+                !inputs[k].corners)
                 plain.push_back(replays[k]);
         auto timed = bench_host_lighting(ctx, plain, {size, o.frames, o.warmup, o.camera.orbit, float(fov)});
         if (!timed) return fail(timed.message());
