@@ -135,23 +135,35 @@ float box_gap(uvec4 lo, uvec4 hi, vec3 p) {
 float others_distance(vec3 p, uint skip, float best) {
     const uint instances = scene_instances;
     uint stack[BVH_MAX_DEPTH];
-    uint top = 0u, node = 0u;
-    for (uint visited = 0u; visited < 2u * instances && instances > 0u; ++visited) {
-        uvec4 lo = texelFetch(bvh_texels, int(BVH_NODE_TEXELS * node));
-        uvec4 hi = texelFetch(bvh_texels, int(BVH_NODE_TEXELS * node + 1u));
-        bool near = box_gap(lo, hi, p) < best;
-        if (near && hi.w != BVH_LEAF && top < BVH_MAX_DEPTH) {
-            stack[top++] = lo.w;
-            node = node + 1u;
-            continue;
+    uint top = 0u, node = 0u, visited = 0u;
+    // The walk stops at each instance to evaluate, which is evaluated outside the walk's loop:
+    // lavapipe runs a loop's body for the whole SIMD group, masked, so an evaluation inside it
+    // would cost every node visit. The outer loop tests at its end for the same reason.
+    do {
+        uint j = INSTANCE_MISS;
+        while (visited < 2u * instances) {
+            ++visited;
+            uvec4 lo = texelFetch(bvh_texels, int(BVH_NODE_TEXELS * node));
+            uvec4 hi = texelFetch(bvh_texels, int(BVH_NODE_TEXELS * node + 1u));
+            bool near = box_gap(lo, hi, p) < best;
+            if (near && hi.w != BVH_LEAF && top < BVH_MAX_DEPTH) {
+                stack[top++] = lo.w;
+                node = node + 1u;
+                continue;
+            }
+            if (near && hi.w == BVH_LEAF && lo.w != skip) j = lo.w;
+            if (top == 0u) {
+                visited = 2u * instances;  // the walk is over
+            } else {
+                node = stack[--top];
+            }
+            if (j != INSTANCE_MISS) break;
         }
-        if (near && hi.w == BVH_LEAF && lo.w != skip) {
-            select_instance_adf(lo.w);
-            best = min(best, field_value(world_to_root(lo.w, p)) * least_world_per_root(lo.w));
+        if (j != INSTANCE_MISS) {
+            select_instance_adf(j);
+            best = min(best, field_value(world_to_root(j, p)) * least_world_per_root(j));
         }
-        if (top == 0u) break;
-        node = stack[--top];
-    }
+    } while (visited < 2u * instances);
     return best;
 }
 
@@ -207,28 +219,38 @@ float others_shadow(vec3 p, vec3 l, float start, uint skip, float result, float 
     const uint instances = scene_instances;
     vec3 inv = safe_inverse(l);
     uint stack[BVH_MAX_DEPTH];
-    uint top = 0u, node = 0u;
-    for (uint visited = 0u; visited < 2u * instances && instances > 0u && result > 0.0; ++visited) {
-        uvec4 lo = texelFetch(bvh_texels, int(BVH_NODE_TEXELS * node));
-        uvec4 hi = texelFetch(bvh_texels, int(BVH_NODE_TEXELS * node + 1u));
-        vec3 ta = (uintBitsToFloat(lo.xyz) - p) * inv, tb = (uintBitsToFloat(hi.xyz) - p) * inv;
-        vec3 tn = min(ta, tb), tf = max(ta, tb);
-        bool enters = max(max(tn.x, tn.y), max(tn.z, start)) <= min(min(tf.x, tf.y), tf.z);
-        if (enters && hi.w != BVH_LEAF && top < BVH_MAX_DEPTH) {
-            stack[top++] = lo.w;
-            node = node + 1u;
-            continue;
+    uint top = 0u, node = 0u, visited = 0u;
+    // As in others_distance(): the walk stops at each instance the ray enters, whose shadow is
+    // traced outside the walk's loop.
+    do {
+        uint j = INSTANCE_MISS;
+        while (visited < 2u * instances && result > 0.0) {
+            ++visited;
+            uvec4 lo = texelFetch(bvh_texels, int(BVH_NODE_TEXELS * node));
+            uvec4 hi = texelFetch(bvh_texels, int(BVH_NODE_TEXELS * node + 1u));
+            vec3 ta = (uintBitsToFloat(lo.xyz) - p) * inv, tb = (uintBitsToFloat(hi.xyz) - p) * inv;
+            vec3 tn = min(ta, tb), tf = max(ta, tb);
+            bool enters = max(max(tn.x, tn.y), max(tn.z, start)) <= min(min(tf.x, tf.y), tf.z);
+            if (enters && hi.w != BVH_LEAF && top < BVH_MAX_DEPTH) {
+                stack[top++] = lo.w;
+                node = node + 1u;
+                continue;
+            }
+            if (enters && hi.w == BVH_LEAF && lo.w != skip) j = lo.w;
+            if (top == 0u) {
+                visited = 2u * instances;  // the walk is over
+            } else {
+                node = stack[--top];
+            }
+            if (j != INSTANCE_MISS) break;
         }
-        if (enters && hi.w == BVH_LEAF && lo.w != skip) {
-            uint j = lo.w;
+        if (j != INSTANCE_MISS) {
             select_instance_adf(j);
             vec3 d = world_to_root_vector(j, l);
             float per_world = length(d);  // root units per world unit along l
             result = min(result, soft_shadow(world_to_root(j, p), d / per_world, start * per_world, k));
         }
-        if (top == 0u) break;
-        node = stack[--top];
-    }
+    } while (visited < 2u * instances && result > 0.0);
     return result;
 }
 
