@@ -407,22 +407,37 @@ vec4 scene_distance(vec3 p, out uint nearest) {
     vec4 best = vec4(uintBitsToFloat(0x7F800000u), vec3(0.0));
     nearest = INSTANCE_MISS;
     uint stack[BVH_MAX_DEPTH];
-    uint top = 0u, node = 0u;
-    for (uint visited = 0u; visited < 2u * instances && instances > 0u; ++visited) {
-        uvec4 lo = texelFetch(bvh_texels, int(BVH_NODE_TEXELS * node));
-        uvec4 hi = texelFetch(bvh_texels, int(BVH_NODE_TEXELS * node + 1u));
-        vec3 box_lo = uintBitsToFloat(lo.xyz), box_hi = uintBitsToFloat(hi.xyz);
-        vec3 gap = max(max(box_lo - p, p - box_hi), vec3(0.0));
-        // Inside a box the instance may be nearer even than a negative best (inside two solids).
-        float to_box = length(gap);
-        bool near = to_box < best.x || to_box == 0.0;
-        if (near && hi.w != BVH_LEAF && top < BVH_MAX_DEPTH) {
-            stack[top++] = lo.w;
-            node = node + 1u;
-            continue;
+    uint top = 0u, node = 0u, visited = 0u;
+    // As in others_distance(): the walk stops at each instance to evaluate, which is evaluated
+    // outside the walk's loop.
+    do {
+        uint k = INSTANCE_MISS;
+        float to_box;
+        vec3 box_lo, box_hi;
+        while (visited < 2u * instances) {
+            ++visited;
+            uvec4 lo = texelFetch(bvh_texels, int(BVH_NODE_TEXELS * node));
+            uvec4 hi = texelFetch(bvh_texels, int(BVH_NODE_TEXELS * node + 1u));
+            box_lo = uintBitsToFloat(lo.xyz);
+            box_hi = uintBitsToFloat(hi.xyz);
+            vec3 gap = max(max(box_lo - p, p - box_hi), vec3(0.0));
+            // Inside a box the instance may be nearer even than a negative best (inside two solids).
+            to_box = length(gap);
+            bool near = to_box < best.x || to_box == 0.0;
+            if (near && hi.w != BVH_LEAF && top < BVH_MAX_DEPTH) {
+                stack[top++] = lo.w;
+                node = node + 1u;
+                continue;
+            }
+            if (near && hi.w == BVH_LEAF) k = lo.w;
+            if (top == 0u) {
+                visited = 2u * instances;  // the walk is over
+            } else {
+                node = stack[--top];
+            }
+            if (k != INSTANCE_MISS) break;
         }
-        if (near && hi.w == BVH_LEAF) {
-            uint k = lo.w;
+        if (k != INSTANCE_MISS) {
             select_instance_adf(k);
             // The map's rows, read once for the point and for the gradient.
             vec4 rows[3] = vec4[3](instance_vec4(k, 11u), instance_vec4(k, 12u), instance_vec4(k, 13u));
@@ -438,9 +453,7 @@ vec4 scene_distance(vec3 p, out uint nearest) {
                 nearest = k;
             }
         }
-        if (top == 0u) break;
-        node = stack[--top];
-    }
+    } while (visited < 2u * instances);
     return best;
 }
 
