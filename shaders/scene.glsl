@@ -130,40 +130,70 @@ float box_gap(uvec4 lo, uvec4 hi, vec3 p) {
     return length(max(max(uintBitsToFloat(lo.xyz) - p, p - uintBitsToFloat(hi.xyz)), vec3(0.0)));
 }
 
+// ---- Walks of the BVH ----------------------------------------------------------------------------
+// A depth-first walk of the BVH that stops at each leaf whose box passes the walk's test, for the
+// caller to evaluate that instance outside the walk's loop: lavapipe runs a loop's body for the
+// whole SIMD group, masked, so an evaluation inside it would cost every node visit. Callers loop
+// with the test at the end for the same reason. Every node is visited at most once. The walks
+// never nest (a walk's evaluation does not walk), so they share one stack, a global of the
+// invocation: an array parameter would be copied in and out at every call.
+uint walk_stack[BVH_MAX_DEPTH];
+struct BvhWalk {
+    uint node, top, visited;
+};
+BvhWalk bvh_walk() { return BvhWalk(0u, 0u, 0u); }
+bool walk_over(BvhWalk w) { return w.visited >= 2u * scene_instances; }
+
+const uint WALK_NEAR = 0u;          // boxes nearer to p than `bound`
+const uint WALK_NEAR_OR_INSIDE = 1u;  // those, and the boxes that hold p
+const uint WALK_RAY = 2u;           // boxes the ray p + s l (inv: safe_inverse(l)) enters at s >= bound
+const uint WALK_DONE = 0xFFFFFFFFu;
+
+// The node of the next leaf the walk reaches whose box passes `test` and whose instance is not
+// `skip` (lo, hi: its texels; lo.w its instance), or WALK_DONE when the walk is over.
+uint next_walk_leaf(inout BvhWalk w, uint test, vec3 p, vec3 inv, float bound, uint skip, out uvec4 lo,
+                    out uvec4 hi) {
+    while (w.visited < 2u * scene_instances) {
+        ++w.visited;
+        uint node = w.node;
+        lo = texelFetch(bvh_texels, int(BVH_NODE_TEXELS * node));
+        hi = texelFetch(bvh_texels, int(BVH_NODE_TEXELS * node + 1u));
+        bool passes;
+        if (test == WALK_RAY) {
+            vec3 ta = (uintBitsToFloat(lo.xyz) - p) * inv, tb = (uintBitsToFloat(hi.xyz) - p) * inv;
+            vec3 tn = min(ta, tb), tf = max(ta, tb);
+            passes = max(max(tn.x, tn.y), max(tn.z, bound)) <= min(min(tf.x, tf.y), tf.z);
+        } else {
+            float gap = box_gap(lo, hi, p);
+            passes = gap < bound || (test == WALK_NEAR_OR_INSIDE && gap == 0.0);
+        }
+        if (passes && hi.w != BVH_LEAF && w.top < BVH_MAX_DEPTH) {
+            walk_stack[w.top++] = lo.w;
+            w.node = node + 1u;
+            continue;
+        }
+        bool found = passes && hi.w == BVH_LEAF && lo.w != skip;
+        if (w.top == 0u) {
+            w.visited = 2u * scene_instances;  // the walk is over
+        } else {
+            w.node = walk_stack[--w.top];
+        }
+        if (found) return node;
+    }
+    return WALK_DONE;
+}
+
 // The least world distance from p to the instances other than `skip`, if below `best`, else
 // `best`: boxes of occupied cells farther than the best so far are passed over.
 float others_distance(vec3 p, uint skip, float best) {
-    const uint instances = scene_instances;
-    uint stack[BVH_MAX_DEPTH];
-    uint top = 0u, node = 0u, visited = 0u;
-    // The walk stops at each instance to evaluate, which is evaluated outside the walk's loop:
-    // lavapipe runs a loop's body for the whole SIMD group, masked, so an evaluation inside it
-    // would cost every node visit. The outer loop tests at its end for the same reason.
+    BvhWalk walk = bvh_walk();
+    uvec4 lo, hi;
     do {
-        uint j = INSTANCE_MISS;
-        while (visited < 2u * instances) {
-            ++visited;
-            uvec4 lo = texelFetch(bvh_texels, int(BVH_NODE_TEXELS * node));
-            uvec4 hi = texelFetch(bvh_texels, int(BVH_NODE_TEXELS * node + 1u));
-            bool near = box_gap(lo, hi, p) < best;
-            if (near && hi.w != BVH_LEAF && top < BVH_MAX_DEPTH) {
-                stack[top++] = lo.w;
-                node = node + 1u;
-                continue;
-            }
-            if (near && hi.w == BVH_LEAF && lo.w != skip) j = lo.w;
-            if (top == 0u) {
-                visited = 2u * instances;  // the walk is over
-            } else {
-                node = stack[--top];
-            }
-            if (j != INSTANCE_MISS) break;
+        if (next_walk_leaf(walk, WALK_NEAR, p, vec3(0.0), best, skip, lo, hi) != WALK_DONE) {
+            select_instance_adf(lo.w);
+            best = min(best, field_value(world_to_root(lo.w, p)) * least_world_per_root(lo.w));
         }
-        if (j != INSTANCE_MISS) {
-            select_instance_adf(j);
-            best = min(best, field_value(world_to_root(j, p)) * least_world_per_root(j));
-        }
-    } while (visited < 2u * instances);
+    } while (!walk_over(walk));
     return best;
 }
 
@@ -174,25 +204,13 @@ float others_distance(vec3 p, uint skip, float best) {
 // (docs/performance-log.md).
 const uint NEAR_LEAVES = 32u;
 bool near_leaves(vec3 p, uint skip, float reach, out uint leaves[NEAR_LEAVES], out uint count) {
-    const uint instances = scene_instances;
-    uint stack[BVH_MAX_DEPTH];
-    uint top = 0u, node = 0u;
+    BvhWalk walk = bvh_walk();
+    uvec4 lo, hi;
     count = 0u;
-    for (uint visited = 0u; visited < 2u * instances && instances > 0u; ++visited) {
-        uvec4 lo = texelFetch(bvh_texels, int(BVH_NODE_TEXELS * node));
-        uvec4 hi = texelFetch(bvh_texels, int(BVH_NODE_TEXELS * node + 1u));
-        bool near = box_gap(lo, hi, p) < reach;
-        if (near && hi.w != BVH_LEAF && top < BVH_MAX_DEPTH) {
-            stack[top++] = lo.w;
-            node = node + 1u;
-            continue;
-        }
-        if (near && hi.w == BVH_LEAF && lo.w != skip) {
-            if (count == NEAR_LEAVES) return false;
-            leaves[count++] = node;
-        }
-        if (top == 0u) break;
-        node = stack[--top];
+    uint node;
+    while ((node = next_walk_leaf(walk, WALK_NEAR, p, vec3(0.0), reach, skip, lo, hi)) != WALK_DONE) {
+        if (count == NEAR_LEAVES) return false;
+        leaves[count++] = node;
     }
     return true;
 }
@@ -216,41 +234,18 @@ float leaves_distance(vec3 p, uint leaves[NEAR_LEAVES], uint count, float best) 
 // The soft shadow `result` so far, lowered by the instances other than `skip` that the world ray
 // p + s l (l unit, s >= start) enters: each traced by soft_shadow() in its own root units.
 float others_shadow(vec3 p, vec3 l, float start, uint skip, float result, float k) {
-    const uint instances = scene_instances;
     vec3 inv = safe_inverse(l);
-    uint stack[BVH_MAX_DEPTH];
-    uint top = 0u, node = 0u, visited = 0u;
-    // As in others_distance(): the walk stops at each instance the ray enters, whose shadow is
-    // traced outside the walk's loop.
-    do {
-        uint j = INSTANCE_MISS;
-        while (visited < 2u * instances && result > 0.0) {
-            ++visited;
-            uvec4 lo = texelFetch(bvh_texels, int(BVH_NODE_TEXELS * node));
-            uvec4 hi = texelFetch(bvh_texels, int(BVH_NODE_TEXELS * node + 1u));
-            vec3 ta = (uintBitsToFloat(lo.xyz) - p) * inv, tb = (uintBitsToFloat(hi.xyz) - p) * inv;
-            vec3 tn = min(ta, tb), tf = max(ta, tb);
-            bool enters = max(max(tn.x, tn.y), max(tn.z, start)) <= min(min(tf.x, tf.y), tf.z);
-            if (enters && hi.w != BVH_LEAF && top < BVH_MAX_DEPTH) {
-                stack[top++] = lo.w;
-                node = node + 1u;
-                continue;
-            }
-            if (enters && hi.w == BVH_LEAF && lo.w != skip) j = lo.w;
-            if (top == 0u) {
-                visited = 2u * instances;  // the walk is over
-            } else {
-                node = stack[--top];
-            }
-            if (j != INSTANCE_MISS) break;
-        }
-        if (j != INSTANCE_MISS) {
+    BvhWalk walk = bvh_walk();
+    uvec4 lo, hi;
+    if (result > 0.0) do {
+        if (next_walk_leaf(walk, WALK_RAY, p, inv, start, skip, lo, hi) != WALK_DONE) {
+            uint j = lo.w;
             select_instance_adf(j);
             vec3 d = world_to_root_vector(j, l);
             float per_world = length(d);  // root units per world unit along l
             result = min(result, soft_shadow(world_to_root(j, p), d / per_world, start * per_world, k));
         }
-    } while (visited < 2u * instances && result > 0.0);
+    } while (!walk_over(walk) && result > 0.0);
     return result;
 }
 
@@ -403,41 +398,14 @@ vec3 world_gradient(vec4 rows[3], vec3 root_gradient, float s) {
 // over, unless p is inside them; of equal distances the first found wins. Each instance visited
 // is evaluated with its gradient, in one descent, rather than the nearest one again at the end.
 vec4 scene_distance(vec3 p, out uint nearest) {
-    const uint instances = scene_instances;
     vec4 best = vec4(uintBitsToFloat(0x7F800000u), vec3(0.0));
     nearest = INSTANCE_MISS;
-    uint stack[BVH_MAX_DEPTH];
-    uint top = 0u, node = 0u, visited = 0u;
-    // As in others_distance(): the walk stops at each instance to evaluate, which is evaluated
-    // outside the walk's loop.
+    BvhWalk walk = bvh_walk();
+    uvec4 lo, hi;
     do {
-        uint k = INSTANCE_MISS;
-        float to_box;
-        vec3 box_lo, box_hi;
-        while (visited < 2u * instances) {
-            ++visited;
-            uvec4 lo = texelFetch(bvh_texels, int(BVH_NODE_TEXELS * node));
-            uvec4 hi = texelFetch(bvh_texels, int(BVH_NODE_TEXELS * node + 1u));
-            box_lo = uintBitsToFloat(lo.xyz);
-            box_hi = uintBitsToFloat(hi.xyz);
-            vec3 gap = max(max(box_lo - p, p - box_hi), vec3(0.0));
-            // Inside a box the instance may be nearer even than a negative best (inside two solids).
-            to_box = length(gap);
-            bool near = to_box < best.x || to_box == 0.0;
-            if (near && hi.w != BVH_LEAF && top < BVH_MAX_DEPTH) {
-                stack[top++] = lo.w;
-                node = node + 1u;
-                continue;
-            }
-            if (near && hi.w == BVH_LEAF) k = lo.w;
-            if (top == 0u) {
-                visited = 2u * instances;  // the walk is over
-            } else {
-                node = stack[--top];
-            }
-            if (k != INSTANCE_MISS) break;
-        }
-        if (k != INSTANCE_MISS) {
+        // Inside a box the instance may be nearer even than a negative best (inside two solids).
+        if (next_walk_leaf(walk, WALK_NEAR_OR_INSIDE, p, vec3(0.0), best.x, INSTANCE_MISS, lo, hi) != WALK_DONE) {
+            uint k = lo.w;
             select_instance_adf(k);
             // The map's rows, read once for the point and for the gradient.
             vec4 rows[3] = vec4[3](instance_vec4(k, 11u), instance_vec4(k, 12u), instance_vec4(k, 13u));
@@ -446,6 +414,8 @@ vec4 scene_distance(vec3 p, out uint nearest) {
             vec4 d = vec4(field.x * s, world_gradient(rows, field.yzw, s));
             // Under a map other than a similarity that is a lower bound of the world distance,
             // and so is the way to the box that holds the surface: the larger is the better one.
+            float to_box = box_gap(lo, hi, p);
+            vec3 box_lo = uintBitsToFloat(lo.xyz), box_hi = uintBitsToFloat(hi.xyz);
             if ((instance_texel(k, 0u).w & INSTANCE_SIMILARITY) == 0u && to_box > 0.0 && to_box > d.x)
                 d = vec4(to_box, (p - clamp(p, box_lo, box_hi)) / to_box);
             if (d.x < best.x) {
@@ -453,7 +423,7 @@ vec4 scene_distance(vec3 p, out uint nearest) {
                 nearest = k;
             }
         }
-    } while (visited < 2u * instances);
+    } while (!walk_over(walk));
     return best;
 }
 

@@ -202,9 +202,7 @@ struct SceneHit {
 // The walk is a loop of its own, apart from the tracing: lavapipe runs 8 rays in lock-step, and
 // a ray that walks nodes while another traces an instance would make the group trace once for
 // each ray's instances in turn; walking first, every ray of the group traces its next instance
-// in the same pass. The walk's stack is the invocation's own global, not a parameter: lavapipe
-// would copy an inout array in and out at every call.
-uint walk_stack[BVH_MAX_DEPTH];
+// in the same pass. Its stack is the walks' shared global (scene.glsl, "Walks of the BVH").
 bool next_instance(vec3 inv, float d_length, float best_t, uint instances, inout uint node, inout uint top,
                    inout uint visited, out uint instance, out vec2 instance_span) {
     instance = INSTANCE_MISS;
