@@ -203,31 +203,41 @@ float others_distance(vec3 p, uint skip, float best) {
 // 32: at 1,000 instances in the benchmark scene 8 overflowed at 74 % of the hit pixels, 32 at none
 // (docs/performance-log.md).
 const uint NEAR_LEAVES = 32u;
-bool near_leaves(vec3 p, uint skip, float reach, out uint leaves[NEAR_LEAVES], out uint count) {
+// The gathered leaves: globals of the invocation, as the walk's stack, so that no call copies them.
+uint near_leaf_nodes[NEAR_LEAVES];
+uint near_leaf_count = 0u;
+bool near_leaves(vec3 p, uint skip, float reach) {
     BvhWalk walk = bvh_walk();
     uvec4 lo, hi;
-    count = 0u;
+    near_leaf_count = 0u;
     uint node;
     while ((node = next_walk_leaf(walk, WALK_NEAR, p, vec3(0.0), reach, skip, lo, hi)) != WALK_DONE) {
-        if (count == NEAR_LEAVES) return false;
-        leaves[count++] = node;
+        if (near_leaf_count == NEAR_LEAVES) return false;
+        near_leaf_nodes[near_leaf_count++] = node;
     }
     return true;
 }
 
-// others_distance() over gathered leaves: of those, the ones it would evaluate, in its order.
+// others_distance() over the gathered leaves: of those, the ones it would evaluate, in its order.
 // A leaf's ancestors' boxes hold its box, so where the leaf is nearer than the best so far they
 // were too when the walk came by them: the result is others_distance()'s, bit for bit, wherever
-// every leaf nearer than `best` is among `leaves`.
-float leaves_distance(vec3 p, uint leaves[NEAR_LEAVES], uint count, float best) {
-    for (uint k = 0u; k < count; ++k) {
-        uint node = leaves[k];
-        uvec4 lo = texelFetch(bvh_texels, int(BVH_NODE_TEXELS * node));
-        uvec4 hi = texelFetch(bvh_texels, int(BVH_NODE_TEXELS * node + 1u));
-        if (!(box_gap(lo, hi, p) < best)) continue;
-        select_instance_adf(lo.w);
-        best = min(best, field_value(world_to_root(lo.w, p)) * least_world_per_root(lo.w));
-    }
+// every leaf nearer than `best` is among the gathered ones. As in the walks, the loop passes over
+// the far leaves first and evaluates the near one after it.
+float leaves_distance(vec3 p, float best) {
+    uint k = 0u;
+    do {
+        uint instance = INSTANCE_MISS;
+        for (; k < near_leaf_count && instance == INSTANCE_MISS; ++k) {
+            uint node = near_leaf_nodes[k];
+            uvec4 lo = texelFetch(bvh_texels, int(BVH_NODE_TEXELS * node));
+            uvec4 hi = texelFetch(bvh_texels, int(BVH_NODE_TEXELS * node + 1u));
+            if (box_gap(lo, hi, p) < best) instance = lo.w;
+        }
+        if (instance != INSTANCE_MISS) {
+            select_instance_adf(instance);
+            best = min(best, field_value(world_to_root(instance, p)) * least_world_per_root(instance));
+        }
+    } while (k < near_leaf_count);
     return best;
 }
 
@@ -281,9 +291,7 @@ float occlusion_estimate(uint i, bool own, bool others, vec3 p, vec3 n, vec3 pw,
     float blocked = 0.0, cosines = 0.0;
     // Every read lies `radius` from the point and looks no farther than half of it: one walk
     // finds the instances they can meet, where they are few.
-    uint leaves[NEAR_LEAVES];
-    uint count = 0u;
-    bool gathered = others && near_leaves(pw, i, 1.501 * radius * s, leaves, count);  // a margin for rounding
+    bool gathered = others && near_leaves(pw, i, 1.501 * radius * s);  // a margin for rounding
     for (uint k = 0u; k < OCCLUSION_AXES; ++k) {
         vec3 w = occlusion_axis(k);
         vec3 local = own ? normalize(to_local * w) : w;
@@ -299,7 +307,7 @@ float occlusion_estimate(uint i, bool own, bool others, vec3 p, vec3 n, vec3 pw,
         float d = own ? min(field_value(p + radius * local), reach) : reach;
         if (others) {
             vec3 q = pw + (radius * s) * w;
-            d = min(d, (gathered ? leaves_distance(q, leaves, count, d * s) : others_distance(q, i, d * s)) / s);
+            d = min(d, (gathered ? leaves_distance(q, d * s) : others_distance(q, i, d * s)) / s);
             if (own) select_instance_adf(i);
         }
         blocked += c * (1.0 - max(d, 0.0) / reach);
