@@ -106,7 +106,6 @@ Result<std::vector<double>> time_pass(Context& context, HostLighting& lighting, 
         return s.error();
 
     const HostLightingOptions options;  // shadows and occlusion on, the default light
-    const double tick_ms = double(context.properties().limits.timestampPeriod) * 1e-6;
     std::vector<double> ms;
     for (int frame = 0; frame < bench.warmup + bench.frames; ++frame) {
         Result<void> recorded = success();
@@ -129,7 +128,7 @@ Result<std::vector<double>> time_pass(Context& context, HostLighting& lighting, 
                 "vkGetQueryPoolResults (host-lighting bench)");
             !s)
             return s.error();
-        if (frame >= bench.warmup) ms.push_back(double(stamps[1] - stamps[0]) * tick_ms);
+        if (frame >= bench.warmup) ms.push_back(timestamp_ms(context, stamps[0], stamps[1]));
     }
     return ms;
 }

@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <memory>
 
+#include "gpu/context_internal.h"
 #include "gpu/resources.h"
 #include "util/statistics.h"
 
@@ -84,7 +85,6 @@ struct Timings {
 Result<Json> bench_replayable(Context& context, Tracer& tracer, std::span<const ReplayInput> inputs,
                               const ReplayBench& bench) {
     const std::uint32_t width = std::uint32_t(bench.size.x), height = std::uint32_t(bench.size.y);
-    const double tick_ms = double(context.properties().limits.timestampPeriod) * 1e-6;
     Json results = Json::array();
     std::printf("%-30s %9s %6s %12s %12s %12s %12s %12s %12s\n", "replayable", "instances", "cull", "write_frame",
                 "culling", "traced", "misses", "frame", "tiles traced");
@@ -157,10 +157,10 @@ Result<Json> bench_replayable(Context& context, Tracer& tracer, std::span<const 
                 if (frame < bench.warmup) continue;
                 t.write_ms.push_back(write_ms);
                 t.traced_tiles.push_back(double(static_cast<const std::uint32_t*>(replay.counts.mapped)[0]));
-                t.culling_ms.push_back(double(stamps[1] - stamps[0]) * tick_ms);
-                t.traced_ms.push_back(double(stamps[2] - stamps[1]) * tick_ms);
-                t.misses_ms.push_back(double(stamps[3] - stamps[2]) * tick_ms);
-                t.frame_ms.push_back(double(stamps[3] - stamps[0]) * tick_ms);
+                t.culling_ms.push_back(timestamp_ms(context, stamps[0], stamps[1]));
+                t.traced_ms.push_back(timestamp_ms(context, stamps[1], stamps[2]));
+                t.misses_ms.push_back(timestamp_ms(context, stamps[2], stamps[3]));
+                t.frame_ms.push_back(timestamp_ms(context, stamps[0], stamps[3]));
             }
         }
         for (std::size_t side = 0; side < 2 && status; ++side) {

@@ -468,6 +468,12 @@ Result<std::uint32_t> find_memory_type(const Context& context, std::uint32_t typ
                  ErrorKind::unsupported};
 }
 
+double timestamp_ms(const Context& context, std::uint64_t from, std::uint64_t to) {
+    const std::uint32_t bits = context.timestamp_valid_bits();
+    const std::uint64_t mask = bits >= 64 ? ~0ull : ((1ull << bits) - 1);
+    return double((to - from) & mask) * double(context.properties().limits.timestampPeriod) * 1e-6;
+}
+
 std::uint64_t next_upload_id(Context& context) { return ++context.internals().upload_counter; }
 
 }  // namespace vkadf

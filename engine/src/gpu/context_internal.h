@@ -51,5 +51,8 @@ Result<std::uint32_t> find_memory_type(const Context& context, std::uint32_t typ
                                        VkMemoryPropertyFlags properties);
 // A number never returned before by this context (identifies uploads).
 std::uint64_t next_upload_id(Context& context);
+// Milliseconds between two timestamps the context's queue wrote, modulo the valid bits of its
+// timestamps (they may wrap), for the renderer's and the benchmarks' GPU timings.
+double timestamp_ms(const Context& context, std::uint64_t from, std::uint64_t to);
 
 }  // namespace vkadf

@@ -152,11 +152,7 @@ void OffscreenRenderer::Impl::read_timing(std::uint32_t slot, FrameTiming& timin
                               stamps, sizeof(std::uint64_t),
                               VK_QUERY_RESULT_64_BIT | VK_QUERY_RESULT_WAIT_BIT) != VK_SUCCESS)
         return;
-    const std::uint32_t bits = context->timestamp_valid_bits();
-    const std::uint64_t mask = bits >= 64 ? ~0ull : ((1ull << bits) - 1);
-    auto ms = [&](int from, int to) {
-        return double((stamps[to] - stamps[from]) & mask) * context->properties().limits.timestampPeriod * 1e-6;
-    };
+    auto ms = [&](int from, int to) { return timestamp_ms(*context, stamps[from], stamps[to]); };
     // The order of record()'s stage timestamps is documented at TraceOptions.
     const int stage = int(kFirstStageTimestamp);
     timing.gpu_ms = ms(0, 1);
