@@ -73,6 +73,36 @@ double percentile_of(std::vector<double> v, double q) {
     return v[std::min(v.size() - 1, std::size_t(q * double(v.size())))];
 }
 
+// The sphere the effects tests light, as a level-6 ADF; the scene tests place it over a ground
+// of the same sphere, 5 times as large (flattened by `flat`), 0.005 under its bottom.
+const glm::dvec3 kSphereCentre(0.2, -0.1, 0.3);
+constexpr double kSphereRadius = 0.7;
+
+Result<Adf> sphere_adf() {
+    auto oracle = make_sphere_oracle(kSphereCentre, kSphereRadius);
+    if (!oracle) return oracle.error();
+    BuildParams params;
+    params.max_level = 6;
+    return build_adf(*oracle.value(), params);
+}
+
+glm::dmat4 ground_under_sphere(double flat) {
+    glm::dmat4 ground =
+        glm::translate(glm::dmat4(1.0), glm::dvec3(0.0, -kSphereRadius - 0.005 - flat * kSphereRadius, 0.0));
+    ground = glm::scale(ground, glm::dvec3(5.0, flat, 5.0));
+    return glm::translate(ground, -kSphereCentre);
+}
+
+glm::dmat4 sphere_at_origin() { return glm::translate(glm::dmat4(1.0), -kSphereCentre); }
+
+// The view of the sphere and its ground in the scene tests.
+Camera scene_camera() {
+    Camera camera;
+    camera.eye = glm::vec3(0.6f, 1.2f, 4.0f);
+    camera.target = glm::vec3(0.0f, -0.7f, 0.0f);
+    return camera;
+}
+
 }  // namespace
 
 // The occlusion view against the same estimate from exact distances, pixel for pixel, and
@@ -186,12 +216,8 @@ TEST(Effects, OcclusionFollowsTheExactDistancesAcrossEmptyLeaves) {
 // In the open, 1: on a convex surface every direction's distance is at least the plane's, twice
 // what counts as blocked, so the reconstruction's error does not darken it.
 TEST(Effects, OcclusionIsOneOnAConvexSurface) {
-    auto oracle = make_sphere_oracle(glm::dvec3(0.2, -0.1, 0.3), 0.7);
-    ASSERT_TRUE(oracle.ok());
-    BuildParams params;
-    params.max_level = 6;
-    auto built = build_adf(*oracle.value(), params);
-    ASSERT_TRUE(built.ok());
+    auto built = sphere_adf();
+    ASSERT_TRUE(built.ok()) << built.message();
     const Adf& adf = built.value();
     auto context = test::validated_context();
     ASSERT_TRUE(context);
@@ -315,14 +341,9 @@ class InstancesShadowAndOccludeEachOther : public testing::TestWithParam<double>
 
 TEST_P(InstancesShadowAndOccludeEachOther, AsExactShadowRaysSay) {
     const double ground_height = GetParam();
-    const glm::dvec3 centre(0.2, -0.1, 0.3);
-    const double radius = 0.7;
-    auto oracle = make_sphere_oracle(centre, radius);
-    ASSERT_TRUE(oracle.ok());
-    BuildParams params;
-    params.max_level = 6;
-    auto built = build_adf(*oracle.value(), params);
-    ASSERT_TRUE(built.ok());
+    const double radius = kSphereRadius;
+    auto built = sphere_adf();
+    ASSERT_TRUE(built.ok()) << built.message();
     auto context = test::validated_context();
     ASSERT_TRUE(context);
     auto gpu = upload_adf(*context, built.value());
@@ -331,17 +352,10 @@ TEST_P(InstancesShadowAndOccludeEachOther, AsExactShadowRaysSay) {
     {
         test::Offscreen rig = test::offscreen(*context, kSize, kSize);
         ASSERT_TRUE(rig.renderer);
-        // The sphere at the origin; the ground, the same sphere 5 times as large (or flattened
-        // to a fifth of its height), 0.005 under its bottom.
-        const double gap = 0.005, flat = ground_height;
-        glm::dmat4 ground = glm::translate(glm::dmat4(1.0), glm::dvec3(0.0, -radius - gap - flat * radius, 0.0));
-        ground = glm::scale(ground, glm::dvec3(5.0, flat, 5.0));
-        ground = glm::translate(ground, -centre);
-        const glm::dmat4 ball = glm::translate(glm::dmat4(1.0), -centre);
-        const TraceInstance both[2] = {{0, ground, 1, glm::vec3(1.0f)}, {0, ball, 2, glm::vec3(1.0f)}};
-        Camera camera;
-        camera.eye = glm::vec3(0.6f, 1.2f, 4.0f);
-        camera.target = glm::vec3(0.0f, -0.7f, 0.0f);
+        // The sphere at the origin over its ground (as large, or flattened to ground_height).
+        const TraceInstance both[2] = {{0, ground_under_sphere(ground_height), 1, glm::vec3(1.0f)},
+                                       {0, sphere_at_origin(), 2, glm::vec3(1.0f)}};
+        const Camera camera = scene_camera();
         const TraceCamera trace = trace_camera(camera, kSize, kSize);
         TraceOptions options;
         options.instance = true;
@@ -423,14 +437,8 @@ INSTANTIATE_TEST_SUITE_P(Effects, InstancesShadowAndOccludeEachOther, testing::V
 // byte for byte (its reads meet twelve equal distances where they met one), the sphere within
 // rounding (there its own field is read in root units, the copies' through the world).
 TEST(Effects, OcclusionOfCoincidentCopiesIsThatOfOne) {
-    const glm::dvec3 centre(0.2, -0.1, 0.3);
-    const double radius = 0.7;
-    auto oracle = make_sphere_oracle(centre, radius);
-    ASSERT_TRUE(oracle.ok());
-    BuildParams params;
-    params.max_level = 6;
-    auto built = build_adf(*oracle.value(), params);
-    ASSERT_TRUE(built.ok());
+    auto built = sphere_adf();
+    ASSERT_TRUE(built.ok()) << built.message();
     auto context = test::validated_context();
     ASSERT_TRUE(context);
     auto gpu = upload_adf(*context, built.value());
@@ -439,17 +447,10 @@ TEST(Effects, OcclusionOfCoincidentCopiesIsThatOfOne) {
     {
         test::Offscreen rig = test::offscreen(*context, kSize, kSize);
         ASSERT_TRUE(rig.renderer);
-        glm::dmat4 ground = glm::translate(glm::dmat4(1.0), glm::dvec3(0.0, -radius - 0.005 - 5.0 * radius, 0.0));
-        ground = glm::scale(ground, glm::dvec3(5.0, 5.0, 5.0));
-        ground = glm::translate(ground, -centre);
-        const glm::dmat4 ball = glm::translate(glm::dmat4(1.0), -centre);
         constexpr std::size_t kCopies = 12;
-        std::vector<TraceInstance> copies = {{0, ground, 1, glm::vec3(1.0f)}};
-        for (std::size_t k = 0; k < kCopies; ++k) copies.push_back({0, ball, 2, glm::vec3(1.0f)});
-        Camera camera;
-        camera.eye = glm::vec3(0.6f, 1.2f, 4.0f);
-        camera.target = glm::vec3(0.0f, -0.7f, 0.0f);
-        const TraceCamera trace = trace_camera(camera, kSize, kSize);
+        std::vector<TraceInstance> copies = {{0, ground_under_sphere(5.0), 1, glm::vec3(1.0f)}};
+        for (std::size_t k = 0; k < kCopies; ++k) copies.push_back({0, sphere_at_origin(), 2, glm::vec3(1.0f)});
+        const TraceCamera trace = trace_camera(scene_camera(), kSize, kSize);
         TraceOptions options;
         options.instance = true;
         options.view = View::occlusion;
