@@ -1,8 +1,10 @@
 # GLSL -> SPIR-V at build time, embedded as C arrays (one header per module). A module is
-# NAME=SOURCE[:DEFINE]: the tracer twice, its colour target declared rgba8 (every device) or
-# without a format (devices with shaderStorageImageWriteWithoutFormat: any colour format).
+# NAME=SOURCE[:DEFINE[,DEFINE...]]: the tracer twice, its colour target declared rgba8 (every
+# device) or without a format (devices with shaderStorageImageWriteWithoutFormat: any colour
+# format); the query four times (query.comp says why).
 set(VKADF_SHADERS trace_comp=trace.comp trace_any_colour_comp=trace.comp:COLOUR_WITHOUT_FORMAT probe_comp=probe.comp
-    host_light_comp=host_light.comp query_comp=query.comp
+    host_light_comp=host_light.comp query_comp=query.comp query_one_comp=query.comp:ONE_INSTANCE
+    query_texel_comp=query.comp:POINT_TEXELS query_texel_one_comp=query.comp:POINT_TEXELS,ONE_INSTANCE
     cull_tiles_comp=cull_tiles.comp)
 set(VKADF_SHADER_HEADERS "")
 set(shader_out "${CMAKE_CURRENT_BINARY_DIR}/spirv")
@@ -14,7 +16,7 @@ foreach(module ${VKADF_SHADERS})
   set(shader "${CMAKE_MATCH_2}")
   set(defines "")
   if(CMAKE_MATCH_3)
-    set(defines "-D${CMAKE_MATCH_3}")
+    string(REPLACE "," ";-D" defines "-D${CMAKE_MATCH_3}")
   endif()
   set(out "${shader_out}/${var}.h")
   add_custom_command(

@@ -399,39 +399,64 @@ vec3 world_gradient(vec4 rows[3], vec3 root_gradient, float s) {
     return (root_gradient.x * rows[0].xyz + root_gradient.y * rows[1].xyz + root_gradient.z * rows[2].xyz) * s;
 }
 
-// The least world distance from p over the instances and its world gradient (vkadf/query.h): an
-// ADF's value times its instance's least_world_per_root, for a map other than a similarity at
-// least the way to the instance's box; `nearest`: the instance it comes from (INSTANCE_MISS, with
-// +inf and a zero gradient, when there are none). Boxes farther than the best so far are passed
-// over, unless p is inside them; of equal distances the first found wins. Each instance visited
-// is evaluated with its gradient, in one descent, rather than the nearest one again at the end.
+// The world distance from p to the instance of BVH leaf (lo, hi) (its texels; lo.w the instance)
+// and its world gradient: the ADF's value times its instance's least_world_per_root, for a map
+// other than a similarity at least the way to the leaf's box (vkadf/query.h). The value and the
+// gradient come from one descent.
+vec4 leaf_distance(vec3 p, uvec4 lo, uvec4 hi) {
+    uint k = lo.w;
+    select_instance_adf(k);
+    // The map's rows, read once for the point and for the gradient.
+    vec4 rows[3] = vec4[3](instance_vec4(k, 11u), instance_vec4(k, 12u), instance_vec4(k, 13u));
+    vec4 field = field_value_and_gradient(world_to_root_accurate(rows, p));
+    float s = least_world_per_root(k);
+    vec4 d = vec4(field.x * s, world_gradient(rows, field.yzw, s));
+    // Under a map other than a similarity that is a lower bound of the world distance, and so is
+    // the way to the box that holds the surface: the larger is the better one.
+    float to_box = box_gap(lo, hi, p);
+    vec3 box_lo = uintBitsToFloat(lo.xyz), box_hi = uintBitsToFloat(hi.xyz);
+    if ((instance_texel(k, 0u).w & INSTANCE_SIMILARITY) == 0u && to_box > 0.0 && to_box > d.x)
+        d = vec4(to_box, (p - clamp(p, box_lo, box_hi)) / to_box);
+    return d;
+}
+
+vec4 no_distance() { return vec4(uintBitsToFloat(0x7F800000u), vec3(0.0)); }  // +inf, no gradient
+
+// The least world distance from p over the instances and its world gradient (vkadf/query.h);
+// `nearest`: the instance it comes from (INSTANCE_MISS, with no_distance(), when there are none).
+// Boxes farther than the best so far are passed over, unless p is inside them; of equal
+// distances the first found wins.
 vec4 scene_distance(vec3 p, out uint nearest) {
-    vec4 best = vec4(uintBitsToFloat(0x7F800000u), vec3(0.0));
+    vec4 best = no_distance();
     nearest = INSTANCE_MISS;
     BvhWalk walk = bvh_walk();
     uvec4 lo, hi;
     do {
         // Inside a box the instance may be nearer even than a negative best (inside two solids).
         if (next_walk_leaf(walk, WALK_NEAR_OR_INSIDE, p, vec3(0.0), best.x, INSTANCE_MISS, lo, hi) != WALK_DONE) {
-            uint k = lo.w;
-            select_instance_adf(k);
-            // The map's rows, read once for the point and for the gradient.
-            vec4 rows[3] = vec4[3](instance_vec4(k, 11u), instance_vec4(k, 12u), instance_vec4(k, 13u));
-            vec4 field = field_value_and_gradient(world_to_root_accurate(rows, p));
-            float s = least_world_per_root(k);
-            vec4 d = vec4(field.x * s, world_gradient(rows, field.yzw, s));
-            // Under a map other than a similarity that is a lower bound of the world distance,
-            // and so is the way to the box that holds the surface: the larger is the better one.
-            float to_box = box_gap(lo, hi, p);
-            vec3 box_lo = uintBitsToFloat(lo.xyz), box_hi = uintBitsToFloat(hi.xyz);
-            if ((instance_texel(k, 0u).w & INSTANCE_SIMILARITY) == 0u && to_box > 0.0 && to_box > d.x)
-                d = vec4(to_box, (p - clamp(p, box_lo, box_hi)) / to_box);
+            vec4 d = leaf_distance(p, lo, hi);
             if (d.x < best.x) {
                 best = d;
-                nearest = k;
+                nearest = lo.w;
             }
         }
     } while (!walk_over(walk));
+    return best;
+}
+
+// scene_distance() where the BVH is its root alone, one leaf (scene_instances == 1), without the
+// walk: the walk would evaluate the leaf wherever it passes the walk's test.
+vec4 lone_instance_distance(vec3 p, out uint nearest) {
+    uvec4 lo = texelFetch(bvh_texels, 0), hi = texelFetch(bvh_texels, 1);
+    vec4 best = no_distance();
+    nearest = INSTANCE_MISS;
+    float gap = box_gap(lo, hi, p);
+    if (!(gap < best.x) && gap != 0.0) return best;  // the walk's test, for a p so far that gap overflows
+    vec4 d = leaf_distance(p, lo, hi);
+    if (d.x < best.x) {
+        best = d;
+        nearest = lo.w;
+    }
     return best;
 }
 

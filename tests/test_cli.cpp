@@ -462,8 +462,9 @@ TEST(Cli, UnknownCommandsAndOptionsAreRefused) {
 // a finest cell of it (the GPU maps points to root units more exactly than sample() does:
 // vkadf/query.h); outside it the GPU adds the way to the cube, where sample() stops at the cube.
 // `--check` holds it against the C++ reference of the query within 1e-5 of a cell near the
-// surface and reports both throughputs; --check alone is refused, and so is a missing points
-// file, leaving no output.
+// surface and reports both throughputs, with --rounds the medians of alternated rounds and the
+// same output; --check, --rounds and --corners alone are refused, and so is a missing points file,
+// leaving no output. Both corner paths write the same file.
 TEST(Cli, QueryOnTheGpuWritesWhatTheCpuQueryWrites) {
     const std::string dir = vkadf::test::temp_dir();
     const std::string adf_path = dir + "/bunny.adf";
@@ -514,9 +515,23 @@ TEST(Cli, QueryOnTheGpuWritesWhatTheCpuQueryWrites) {
         else
             EXPECT_GT(b, a) << i;
     }
-    r = run_vkadf("query " + adf_path + " --points " + dir + "/p.bin --check");
-    EXPECT_NE(r.status, 0);
-    EXPECT_NE(r.output.find("--check"), std::string::npos) << r.output;
+    r = run_vkadf("query " + adf_path + " --points " + dir + "/p.bin --gpu --check --rounds 3 --corners image --out " +
+                      dir + "/rounds.bin --json",
+                  "2>/dev/null");
+    ASSERT_EQ(r.status, 0) << r.output;
+    const auto rounds = nlohmann::json::parse(r.output)["gpu"];
+    EXPECT_EQ(rounds["rounds"], 3);
+    EXPECT_EQ(rounds["corners"], "image");
+    EXPECT_EQ(rounds["round_seconds"].size(), 3u);
+    EXPECT_EQ(rounds["check"]["reference_round_seconds"].size(), 3u);
+    EXPECT_LE(double(rounds["check"]["speedup_min"]), double(rounds["check"]["speedup"]));
+    EXPECT_LE(double(rounds["check"]["speedup"]), double(rounds["check"]["speedup_max"]));
+    EXPECT_EQ(read_file(dir + "/rounds.bin"), gpu);
+    for (const char* alone : {" --check", " --rounds 2", " --corners hash"}) {
+        r = run_vkadf("query " + adf_path + " --points " + dir + "/p.bin" + alone);
+        EXPECT_NE(r.status, 0) << alone;
+        EXPECT_NE(r.output.find(std::string(alone).substr(1, 7)), std::string::npos) << r.output;
+    }
     r = run_vkadf("query " + adf_path + " --points " + dir + "/none.bin --gpu --out " + dir + "/none.d");
     EXPECT_NE(r.status, 0);
     EXPECT_FALSE(fs::exists(dir + "/none.d"));

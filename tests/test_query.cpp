@@ -174,6 +174,71 @@ TEST(Query, BothCornerPathsGiveTheSameResults) {
     test::expect_validation_clean(*context);
 }
 
+// The query's four modules (points from a storage buffer or a texel view, each for one instance
+// without the BVH walk or for more with it) give the same bits, distance and gradient: one bunny
+// alone, and the same bunny with a copy farther from every point (1e5 away) than the bunny is.
+TEST(Query, EveryModuleGivesTheSameBits) {
+    auto context = test::validated_context();
+    ASSERT_TRUE(context);
+    const Adf adf = bunny(Mode::pseudo_tricubic, 6);
+    auto gpu = upload_adf(*context, adf);
+    ASSERT_TRUE(gpu) << gpu.message();
+    GpuAdf gpu_adf = gpu.value();
+    auto made = Query::create(*context, {{query_kind(gpu_adf)}});
+    ASSERT_TRUE(made) << made.message();
+    EXPECT_TRUE(made.value()->prepared(query_kind(gpu_adf)));
+    std::mt19937 rng(5);
+    std::vector<glm::vec3> xyz = to_float(adf_points(adf, 1500, rng));
+    xyz.push_back(glm::vec3(std::nanf(""), 0.0f, 0.0f));
+    xyz.push_back(glm::vec3(0.0f, HUGE_VALF, 0.0f));
+    const std::size_t n = xyz.size();
+    auto points =
+        create_host_buffer(*context, n * kQueryPointBytes,
+                           VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT, "points");
+    auto results = create_host_buffer(*context, n * kQueryResultBytes, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, "results");
+    ASSERT_TRUE(points && results);
+    for (std::size_t i = 0; i < n; ++i) static_cast<glm::vec4*>(points->mapped)[i] = glm::vec4(xyz[i], 0.0f);
+    const TraceInstance alone{0, glm::dmat4(1.0), 0, glm::vec3(1.0f)};
+    const TraceInstance far{0, glm::translate(glm::dmat4(1.0), glm::dvec3(1e5, 0.0, 0.0)), 1, glm::vec3(1.0f)};
+    const std::vector<TraceInstance> pair = {alone, far};
+    auto run = [&](bool texel_view, std::span<const TraceInstance> instances) {
+        std::vector<glm::vec4> got;
+        const QueryBuffers buffers{points->buffer.buffer, n * kQueryPointBytes, results->buffer.buffer,
+                                   n * kQueryResultBytes, texel_view};
+        auto bound = made.value()->bind(gpu_adf, buffers, 2);
+        EXPECT_TRUE(bound) << bound.message();
+        if (!bound) return got;
+        EXPECT_EQ(bound->point_texels != VK_NULL_HANDLE, texel_view);
+        Result<void> recorded = success();
+        Result<void> ran = submit_and_wait(*context, [&](VkCommandBuffer cmd) {
+            recorded = made.value()->record(cmd, *bound, gpu_adf, instances, n);
+            buffer_barrier(cmd, results->buffer.buffer, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT,
+                           VK_ACCESS_SHADER_WRITE_BIT, VK_PIPELINE_STAGE_HOST_BIT, VK_ACCESS_HOST_READ_BIT);
+        });
+        EXPECT_TRUE(ran && recorded);
+        const auto* mapped = static_cast<const glm::vec4*>(results->mapped);
+        got.assign(mapped, mapped + n);
+        made.value()->unbind(*bound);
+        return got;
+    };
+    const std::vector<glm::vec4> expected = run(false, std::span(&alone, 1));
+    ASSERT_EQ(expected.size(), n);
+    EXPECT_TRUE(std::isfinite(expected[0].x));
+    EXPECT_TRUE(std::isnan(expected[n - 2].x) && std::isnan(expected[n - 1].w));
+    for (bool texel_view : {false, true})
+        for (std::size_t count : {std::size_t(1), std::size_t(2)}) {
+            const std::vector<glm::vec4> got = run(texel_view, std::span(pair).first(count));
+            ASSERT_EQ(got.size(), n);
+            EXPECT_EQ(std::memcmp(got.data(), expected.data(), n * sizeof(glm::vec4)), 0)
+                << "points " << (texel_view ? "through a texel view" : "in a storage buffer") << ", " << count
+                << " instance(s)";
+        }
+    destroy_host_buffer(*context, points.value());
+    destroy_host_buffer(*context, results.value());
+    destroy_gpu_adf(*context, gpu_adf);
+    test::expect_validation_clean(*context);
+}
+
 // Several instances of two ADFs: a bunny as it is, a bunny turned and scaled by 1.5, a sphere
 // scaled 0.5, 1.2, 0.8 (its distances a lower bound through the smallest singular value) and a
 // mirrored sphere. The nearest instance decides; the GPU's BVH walk passes over boxes farther

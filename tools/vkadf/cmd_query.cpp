@@ -12,6 +12,7 @@
 #include "scene.h"
 #include "util/atomic_file.h"
 #include "util/parallel.h"
+#include "util/statistics.h"
 #include "vkadf/query.h"
 #include "vkadf/scene.h"
 
@@ -66,6 +67,8 @@ Json error_stats(std::vector<double> errors) {
 struct QueryOptions {
     std::string input, points, out;
     bool json = false, gpu = false, check = false, validation = false;
+    std::optional<CornerPath> corners;  // with --gpu; unset: the device's choice
+    int rounds = 1;                     // with --gpu: timed queries (and references, with --check)
 };
 
 // The scene's distance at world points: the minimum over its instances (the union of their
@@ -99,7 +102,8 @@ double seconds_since(std::chrono::steady_clock::time_point start) {
 }
 
 // The GPU query of every point (vkadf/query.h), timed after a warm-up batch; with `check`, the
-// C++ reference too, timed on all cores, and how far the GPU is from it.
+// C++ reference too, timed on all cores, and how far the GPU is from it. With several rounds the
+// two alternate, so that both see the same spells of a shared machine; the medians are reported.
 struct GpuRun {
     std::vector<float> values;
     Json json;
@@ -109,13 +113,14 @@ Result<GpuRun> query_on_gpu(const QueryOptions& o, const AdfScene& scene, const 
     auto made = make_context(o.validation);
     if (!made) return made.error();
     Context& context = *made.value();
-    auto uploaded = upload_adfs(context, scene.adfs);
+    auto uploaded = upload_adfs(context, scene.adfs, o.corners.value_or(preferred_corner_path(context)));
     if (!uploaded) return uploaded.error();
     GpuAdf gpu_adf = uploaded.value();
     const std::vector<TraceInstance> instances = trace_instances(scene);
     GpuRun run;
-    std::vector<glm::vec4> results;
-    double seconds = 0.0;
+    std::vector<glm::vec4> results, reference;
+    std::vector<std::uint32_t> nearest;
+    std::vector<double> gpu_seconds, reference_seconds, speedups;
     {
         auto query = Query::create(context, {{query_kind(gpu_adf)}});
         if (!query) {
@@ -124,15 +129,33 @@ Result<GpuRun> query_on_gpu(const QueryOptions& o, const AdfScene& scene, const 
         }
         const std::size_t warm = std::min<std::size_t>(points.size(), 4096);
         auto warmed = query_points(context, *query.value(), gpu_adf, instances, std::span(points).first(warm));
-        const auto start = std::chrono::steady_clock::now();
-        auto queried = warmed ? query_points(context, *query.value(), gpu_adf, instances, points) : warmed;
-        seconds = seconds_since(start);
-        if (!queried) {
+        if (!warmed) {
             query.value().reset();
             destroy_gpu_adf(context, gpu_adf);
-            return queried.error();
+            return warmed.error();
         }
-        results = std::move(queried.value());
+        for (int round = 0; round < o.rounds; ++round) {
+            auto start = std::chrono::steady_clock::now();
+            auto queried = query_points(context, *query.value(), gpu_adf, instances, points);
+            gpu_seconds.push_back(seconds_since(start));
+            if (!queried) {
+                query.value().reset();
+                destroy_gpu_adf(context, gpu_adf);
+                return queried.error();
+            }
+            results = std::move(queried.value());
+            if (!o.check) continue;
+            start = std::chrono::steady_clock::now();
+            auto referenced = query_reference(scene.adfs, instances, points, &nearest);
+            reference_seconds.push_back(seconds_since(start));
+            if (!referenced) {
+                query.value().reset();
+                destroy_gpu_adf(context, gpu_adf);
+                return referenced.error();
+            }
+            reference = std::move(referenced.value());
+            speedups.push_back(reference_seconds.back() / std::max(gpu_seconds.back(), 1e-9));
+        }
     }
     destroy_gpu_adf(context, gpu_adf);
     if (context.validation_message_count() > 0)
@@ -140,15 +163,14 @@ Result<GpuRun> query_on_gpu(const QueryOptions& o, const AdfScene& scene, const 
                      ErrorKind::internal};
     run.values.resize(results.size());
     for (std::size_t i = 0; i < results.size(); ++i) run.values[i] = results[i].x;
+    const double seconds = percentile(gpu_seconds, 0.5);
     run.json = {{"device", context.device_name()},
+                {"corners", to_string(gpu_adf.corner_path)},
+                {"rounds", o.rounds},
                 {"seconds", seconds},
+                {"round_seconds", gpu_seconds},
                 {"points_per_second", double(points.size()) / std::max(seconds, 1e-9)}};
     if (!o.check) return run;
-    const auto start = std::chrono::steady_clock::now();
-    std::vector<std::uint32_t> nearest;
-    auto reference = query_reference(scene.adfs, instances, points, &nearest);
-    const double reference_seconds = seconds_since(start);
-    if (!reference) return reference.error();
     // Each point's error in finest cells of its nearest instance, in world units (by the least
     // stretch of its map).
     std::vector<double> cells;
@@ -162,7 +184,7 @@ Result<GpuRun> query_on_gpu(const QueryOptions& o, const AdfScene& scene, const 
     double worst = 0.0, worst_near = 0.0, worst_gradient = 0.0;
     std::size_t near = 0, over = 0;
     for (std::size_t i = 0; i < results.size(); ++i) {
-        const glm::vec4 r = (*reference)[i], g = results[i];
+        const glm::vec4 r = reference[i], g = results[i];
         if (nearest[i] == kNoInstance) continue;
         const double cell = cells[nearest[i]], e = std::fabs(double(g.x) - double(r.x)) / cell;
         worst = std::max(worst, e);
@@ -173,10 +195,15 @@ Result<GpuRun> query_on_gpu(const QueryOptions& o, const AdfScene& scene, const 
         }
         worst_gradient = std::max(worst_gradient, double(glm::length(glm::vec3(g.y - r.y, g.z - r.z, g.w - r.w))));
     }
+    const double reference_median = percentile(reference_seconds, 0.5);
     run.json["check"] = {{"reference_threads", hardware_threads()},
-                         {"reference_seconds", reference_seconds},
-                         {"reference_points_per_second", double(points.size()) / std::max(reference_seconds, 1e-9)},
-                         {"speedup", reference_seconds / std::max(seconds, 1e-9)},
+                         {"reference_seconds", reference_median},
+                         {"reference_round_seconds", reference_seconds},
+                         {"reference_points_per_second", double(points.size()) / std::max(reference_median, 1e-9)},
+                         // Each round's reference time over its GPU time, the median of them.
+                         {"speedup", percentile(speedups, 0.5)},
+                         {"speedup_min", *std::min_element(speedups.begin(), speedups.end())},
+                         {"speedup_max", *std::max_element(speedups.begin(), speedups.end())},
                          {"max_error_cells", worst},
                          {"near_surface_points", near},
                          {"near_surface_max_error_cells", worst_near},
@@ -236,6 +263,8 @@ Result<SceneQuery> query_scene(const AdfScene& scene, const std::vector<glm::vec
 
 int run_query(const QueryOptions& o) {
     if (o.check && !o.gpu) return fail("--check compares the GPU query with the C++ reference: it needs --gpu");
+    if (o.corners && !o.gpu) return fail("--corners chooses how the GPU holds the corners: it needs --gpu");
+    if (o.rounds != 1 && !o.gpu) return fail("--rounds times the GPU query: it needs --gpu");
     auto samples = read_samples(o.points);
     const bool scene_file = is_scene_file(o.input);
     double root = 0.0, promised = 0.0, relative = 0.0, band = 0.0;
@@ -329,14 +358,19 @@ int run_query(const QueryOptions& o) {
     }
     std::printf("%zu points; promised max error %.4g (world), %.3g of the root side\n", n, promised, relative);
     const Json& timing = j[j["path"] == "gpu" ? "gpu" : "cpu"];
-    std::printf("%s query: %.4g points/s (%.3f s)\n", j["path"] == "gpu" ? "GPU" : "C++",
-                double(timing["points_per_second"]), double(timing["seconds"]));
+    const std::string medians = o.rounds > 1 ? ", medians of " + std::to_string(o.rounds) + " rounds" : "";
+    std::printf("%s query: %.4g points/s (%.3f s%s)\n", j["path"] == "gpu" ? "GPU" : "C++",
+                double(timing["points_per_second"]), double(timing["seconds"]), medians.c_str());
     if (timing.contains("check")) {
         const Json& c = timing["check"];
+        char spread[64] = "";
+        if (o.rounds > 1)
+            std::snprintf(spread, sizeof spread, " (rounds %.3g-%.3gx)", double(c["speedup_min"]),
+                          double(c["speedup_max"]));
         std::printf(
-            "C++ reference on %u threads: %.4g points/s; GPU %.3gx; max |GPU - C++| %.3g of the finest cell "
+            "C++ reference on %u threads: %.4g points/s; GPU %.3gx%s; max |GPU - C++| %.3g of the finest cell "
             "near the surface (%zu of %zu points over 1e-5), %.3g anywhere; gradient %.3g\n",
-            unsigned(c["reference_threads"]), double(c["reference_points_per_second"]), double(c["speedup"]),
+            unsigned(c["reference_threads"]), double(c["reference_points_per_second"]), double(c["speedup"]), spread,
             double(c["near_surface_max_error_cells"]), std::size_t(c["near_surface_points_over_1e-5_cells"]),
             std::size_t(c["near_surface_points"]), double(c["max_error_cells"]), double(c["max_gradient_error"]));
     }
@@ -372,6 +406,12 @@ Command query_command(CLI::App& vkadf) {
     app->add_flag("--check", o->check,
                   "with --gpu: also run the C++ reference on all cores; report its throughput and the GPU's "
                   "largest difference from it");
+    options::add_corners_option(*app, o->corners);
+    app->add_option("--rounds", o->rounds,
+                    "with --gpu: time the query N times (with --check, each followed by the C++ reference) and "
+                    "report the medians (default 1)")
+        ->type_name("N")
+        ->check(CLI::Range(1, 100));
     options::add_validation_flag(*app, o->validation, true);
     return {app, "one .adf file", [o] { return run_query(*o); }};
 }

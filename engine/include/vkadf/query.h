@@ -79,6 +79,12 @@ struct QueryBuffers {
     VkDeviceSize points_bytes = 0;
     VkBuffer results = VK_NULL_HANDLE;
     VkDeviceSize results_bytes = 0;
+    // Set where the host also made the points buffer with VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT:
+    // the query then reads the points through a texel view of its own (R32G32B32A32_UINT, the
+    // same bytes), which lavapipe does with less work than a storage buffer's loads
+    // (docs/benchmarks.md, "Queries"), and a binding holds at most maxTexelBufferElements points.
+    // The results are the same bits either way.
+    bool points_texel_view = false;
 };
 
 // A descriptor set tying one GpuAdf to one pair of host buffers, and the small buffers record()
@@ -88,7 +94,8 @@ struct QueryBinding {
     GpuBuffer instances;  // the instance records and
     GpuBuffer bvh;        // the BVH of their bounds (shaders/layout.h, "Scenes"), written by record()
     std::uint32_t max_instances = 1;
-    std::uint64_t max_points = 0;  // the most points record() may be given with this binding
+    std::uint64_t max_points = 0;                // the most points record() may be given with this binding
+    VkBufferView point_texels = VK_NULL_HANDLE;  // with QueryBuffers::points_texel_view: bind()'s view
     QueryKind kind;
     std::uint64_t upload_id = 0;  // the GpuAdf it was made for
 };
@@ -100,7 +107,9 @@ public:
     Query(const Query&) = delete;
     Query& operator=(const Query&) = delete;
 
-    Result<void> prepare(const QueryKind& kind);  // compiles the kind's pipeline, if not yet made
+    // Compiles the kind's pipelines not yet made: for points in a storage buffer and through a
+    // texel view, each for one instance and for more; bind() compiles what its binding needs.
+    Result<void> prepare(const QueryKind& kind);
     bool prepared(const QueryKind& kind) const;
 
     // Checks the buffers and prepares the ADF's kind if needed. max_instances: the most

@@ -11,6 +11,9 @@
 #include "gpu/pipeline.h"
 #include "gpu/resources.h"
 #include "query_comp.h"
+#include "query_one_comp.h"
+#include "query_texel_comp.h"
+#include "query_texel_one_comp.h"
 #include "shaders/layout.h"
 
 namespace vkadf {
@@ -23,13 +26,21 @@ constexpr std::uint32_t kMaxBindingsLimit = 65536;
 constexpr VkDescriptorType kTexel = VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER,
                            kStorage = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
                            kCornerImage = VK_DESCRIPTOR_TYPE_SAMPLED_IMAGE;
-// By binding number (shaders/layout.h): the ADF, points, results, the instances and their BVH,
-// the ADF's corner image.
-constexpr VkDescriptorType kQueryBindings[] = {kTexel,         kTexel,         kTexel,         kStorage,       kStorage,
-                                               kUnusedBinding, kUnusedBinding, kUnusedBinding, kUnusedBinding, kTexel,
-                                               kTexel,         kUnusedBinding, kCornerImage};
+// By binding number (shaders/layout.h): the ADF, points, results, the points as texels (a binding
+// writes one of the two, the other its modules do not use), the instances and their BVH, the ADF's
+// corner image.
+constexpr VkDescriptorType kQueryBindings[] = {kTexel, kTexel,         kTexel,         kStorage,       kStorage,
+                                               kTexel, kUnusedBinding, kUnusedBinding, kUnusedBinding, kTexel,
+                                               kTexel, kUnusedBinding, kCornerImage};
 constexpr std::uint32_t kQueryTexelBuffers = 5, kQueryStorageBuffers = 2;
-static_assert(L::BINDING_CORNER_IMAGE == 12);
+static_assert(L::BINDING_CORNER_IMAGE == 12 && L::BINDING_QUERY_POINT_TEXELS == 5);
+constexpr VkFormat kPointTexelFormat = VK_FORMAT_R32G32B32A32_UINT;  // a point's 16 bytes, as they are
+
+// The modules of query.comp (shaders/CMakeLists.txt), in this order: points from a storage buffer
+// or through a texel view, each for any number of instances or for one.
+std::uint32_t query_module(bool point_texels, bool one_instance) {
+    return (point_texels ? 2u : 0u) + (one_instance ? 1u : 0u);
+}
 
 std::uint32_t kind_variant(const QueryKind& kind) {
     GpuAdf adf;
@@ -56,12 +67,16 @@ struct Query::Impl {
     struct Live {
         VkDescriptorSet set;
         GpuBuffer instances, bvh;
+        VkBufferView point_texels;
     };
+    void destroy(Live& binding) const {
+        for (GpuBuffer* buffer : {&binding.instances, &binding.bvh}) destroy_buffer(*context, *buffer);
+        if (binding.point_texels) vkDestroyBufferView(context->device(), binding.point_texels, context->allocator());
+    }
     std::vector<Live> live;  // freed with the query if the host forgets them
     ~Impl() {
         if (!context) return;
-        for (Live& binding : live)
-            for (GpuBuffer* buffer : {&binding.instances, &binding.bvh}) destroy_buffer(*context, *buffer);
+        for (Live& binding : live) destroy(binding);
         if (pool) vkDestroyDescriptorPool(context->device(), pool, context->allocator());
         destroy_compute_pipeline(*context, pipeline);
     }
@@ -77,13 +92,17 @@ Result<std::unique_ptr<Query>> Query::create(Context& context, const QueryCreate
     auto impl = std::make_unique<Impl>();
     impl->context = &context;
     const std::vector<VkDescriptorType> bindings(std::begin(kQueryBindings), std::end(kQueryBindings));
-    auto pipeline = create_compute_pipeline(context, {{query_comp_spirv, sizeof(query_comp_spirv)}}, bindings,
-                                            sizeof(L::QueryParams));
+    auto pipeline = create_compute_pipeline(context,
+                                            {{query_comp_spirv, sizeof(query_comp_spirv)},
+                                             {query_one_comp_spirv, sizeof(query_one_comp_spirv)},
+                                             {query_texel_comp_spirv, sizeof(query_texel_comp_spirv)},
+                                             {query_texel_one_comp_spirv, sizeof(query_texel_one_comp_spirv)}},
+                                            bindings, sizeof(L::QueryParams));
     if (!pipeline)
         return Error{"cannot create the query: " + pipeline.message(), pipeline.error().kind,
                      pipeline.error().vk_result};
     impl->pipeline = pipeline.value();
-    const VkDescriptorPoolSize sizes[] = {{kTexel, kQueryTexelBuffers * info.max_bindings},
+    const VkDescriptorPoolSize sizes[] = {{kTexel, (kQueryTexelBuffers + 1) * info.max_bindings},
                                           {kStorage, kQueryStorageBuffers * info.max_bindings},
                                           {kCornerImage, info.max_bindings}};
     VkDescriptorPoolCreateInfo pool_info{};
@@ -104,16 +123,31 @@ Result<std::unique_ptr<Query>> Query::create(Context& context, const QueryCreate
     return query;
 }
 
-Result<void> Query::prepare(const QueryKind& kind) {
+namespace {
+
+Result<void> prepare_modules(Context& context, ComputePipeline& pipeline, const QueryKind& kind,
+                             std::initializer_list<bool> point_texels) {
     if (!known(kind))
         return Error{"QueryKind: unknown reconstruction mode or gradient format", ErrorKind::invalid_argument};
-    if (Result<void> s = ensure_variant(*impl_->context, impl_->pipeline, 0, kind_variant(kind)); !s)
-        return Error{"cannot create the query pipeline: " + s.message(), s.error().kind, s.error().vk_result};
+    for (bool texel : point_texels)
+        for (bool one : {false, true})
+            if (Result<void> s = ensure_variant(context, pipeline, query_module(texel, one), kind_variant(kind)); !s)
+                return Error{"cannot create the query pipeline: " + s.message(), s.error().kind, s.error().vk_result};
     return success();
 }
 
+}  // namespace
+
+Result<void> Query::prepare(const QueryKind& kind) {
+    return prepare_modules(*impl_->context, impl_->pipeline, kind, {false, true});
+}
+
 bool Query::prepared(const QueryKind& kind) const {
-    return known(kind) && impl_->pipeline.pipeline(0, kind_variant(kind)) != VK_NULL_HANDLE;
+    if (!known(kind)) return false;
+    for (bool texel : {false, true})
+        for (bool one : {false, true})
+            if (!impl_->pipeline.pipeline(query_module(texel, one), kind_variant(kind))) return false;
+    return true;
 }
 
 std::uint32_t Query::live_bindings() const { return std::uint32_t(impl_->live.size()); }
@@ -125,6 +159,7 @@ Result<QueryBinding> Query::bind(const GpuAdf& adf, const QueryBuffers& buffers,
     if (!buffers.points || !buffers.results)
         return Error{"a query binding needs a points buffer and a results buffer", ErrorKind::invalid_argument};
     const VkDeviceSize range = context.properties().limits.maxStorageBufferRange;
+    const VkDeviceSize texels = context.properties().limits.maxTexelBufferElements;
     for (auto [bytes, name] :
          {std::pair{buffers.points_bytes, "points"}, std::pair{buffers.results_bytes, "results"}}) {
         if (bytes < kQueryPointBytes)
@@ -137,6 +172,11 @@ Result<QueryBinding> Query::bind(const GpuAdf& adf, const QueryBuffers& buffers,
                              "): query in batches of at most " + std::to_string(range / kQueryPointBytes) + " points",
                          ErrorKind::limit};
     }
+    if (buffers.points_texel_view && buffers.points_bytes / kQueryPointBytes > texels)
+        return Error{"the points buffer holds " + std::to_string(buffers.points_bytes / kQueryPointBytes) +
+                         " points, more than this device's texel-buffer elements (" + std::to_string(texels) +
+                         "): query in batches of at most that many points, or without QueryBuffers::points_texel_view",
+                     ErrorKind::limit};
     if (Result<void> s = check_max_instances(context, max_instances, "a query binding"); !s) return s.error();
     if (impl_->live.size() >= impl_->max_bindings)
         return Error{"all " + std::to_string(impl_->max_bindings) +
@@ -144,17 +184,33 @@ Result<QueryBinding> Query::bind(const GpuAdf& adf, const QueryBuffers& buffers,
                          "query with a larger QueryCreateInfo::max_bindings",
                      ErrorKind::limit};
     const QueryKind kind = query_kind(adf);
-    if (Result<void> s = prepare(kind); !s) return s.error();
+    if (Result<void> s = prepare_modules(context, impl_->pipeline, kind, {buffers.points_texel_view}); !s)
+        return s.error();
 
     QueryBinding binding;
     binding.max_instances = max_instances;
     binding.max_points = std::min(buffers.points_bytes / kQueryPointBytes, buffers.results_bytes / kQueryResultBytes);
     auto free_buffers = [&] {
-        for (GpuBuffer* buffer : {&binding.instances, &binding.bvh}) destroy_buffer(context, *buffer);
+        Impl::Live made{VK_NULL_HANDLE, binding.instances, binding.bvh, binding.point_texels};
+        impl_->destroy(made);
     };
     // The instance records and BVH, as the tracer's binding holds them (record() writes them).
     if (Result<void> s = create_instance_buffers(context, max_instances, binding.instances, binding.bvh, "query"); !s)
         return s.error();
+    if (buffers.points_texel_view) {
+        VkBufferViewCreateInfo info{};
+        info.sType = VK_STRUCTURE_TYPE_BUFFER_VIEW_CREATE_INFO;
+        info.buffer = buffers.points;
+        info.format = kPointTexelFormat;
+        info.range = buffers.points_bytes / kQueryPointBytes * kQueryPointBytes;
+        if (Result<void> s =
+                vk_check(vkCreateBufferView(context.device(), &info, context.allocator(), &binding.point_texels),
+                         "vkCreateBufferView (query points)");
+            !s) {
+            free_buffers();
+            return s.error();
+        }
+    }
     VkDescriptorSetAllocateInfo alloc{};
     alloc.sType = VK_STRUCTURE_TYPE_DESCRIPTOR_SET_ALLOCATE_INFO;
     alloc.descriptorPool = impl_->pool;
@@ -175,6 +231,7 @@ Result<QueryBinding> Query::bind(const GpuAdf& adf, const QueryBuffers& buffers,
     const VkDescriptorBufferInfo storage[kQueryStorageBuffers] = {{buffers.points, 0, buffers.points_bytes},
                                                                   {buffers.results, 0, buffers.results_bytes}};
     const std::uint32_t storage_bindings[kQueryStorageBuffers] = {L::BINDING_QUERY_POINTS, L::BINDING_QUERY_RESULTS};
+
     const VkDescriptorImageInfo corner_image{VK_NULL_HANDLE, adf.corner_image.view,
                                              VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL};
     VkWriteDescriptorSet writes[kQueryTexelBuffers + kQueryStorageBuffers + 1] = {};
@@ -188,9 +245,15 @@ Result<QueryBinding> Query::bind(const GpuAdf& adf, const QueryBuffers& buffers,
     }
     for (std::uint32_t i = 0; i < kQueryStorageBuffers; ++i) {
         VkWriteDescriptorSet& w = writes[kQueryTexelBuffers + i];
-        w.descriptorType = kStorage;
-        w.dstBinding = storage_bindings[i];
-        w.pBufferInfo = &storage[i];
+        if (i == 0 && buffers.points_texel_view) {
+            w.descriptorType = kTexel;
+            w.dstBinding = L::BINDING_QUERY_POINT_TEXELS;
+            w.pTexelBufferView = &binding.point_texels;
+        } else {
+            w.descriptorType = kStorage;
+            w.dstBinding = storage_bindings[i];
+            w.pBufferInfo = &storage[i];
+        }
     }
     for (VkWriteDescriptorSet& w : writes) {
         w.sType = VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET;
@@ -200,7 +263,7 @@ Result<QueryBinding> Query::bind(const GpuAdf& adf, const QueryBuffers& buffers,
     vkUpdateDescriptorSets(context.device(), std::uint32_t(std::size(writes)), writes, 0, nullptr);
     binding.kind = kind;
     binding.upload_id = adf.upload_id;
-    impl_->live.push_back({binding.set, binding.instances, binding.bvh});
+    impl_->live.push_back({binding.set, binding.instances, binding.bvh, binding.point_texels});
     return binding;
 }
 
@@ -209,11 +272,12 @@ void Query::unbind(QueryBinding& binding) {
     const auto it = std::find_if(live.begin(), live.end(), [&](const Impl::Live& b) { return b.set == binding.set; });
     if (binding.set && it != live.end()) {
         vkFreeDescriptorSets(impl_->context->device(), impl_->pool, 1, &binding.set);
-        for (GpuBuffer* buffer : {&it->instances, &it->bvh}) destroy_buffer(*impl_->context, *buffer);
+        impl_->destroy(*it);
         live.erase(it);
     }
     binding.set = VK_NULL_HANDLE;
     binding.instances = binding.bvh = GpuBuffer{};
+    binding.point_texels = VK_NULL_HANDLE;
 }
 
 Result<void> Query::record(VkCommandBuffer cmd, const QueryBinding& binding, const GpuAdf& adf,
@@ -230,14 +294,17 @@ Result<void> Query::record(VkCommandBuffer cmd, const QueryBinding& binding, con
         return Error{std::to_string(instances.size()) + " instances, but the query binding was made for at most " +
                          std::to_string(binding.max_instances) + " (Query::bind's max_instances)",
                      ErrorKind::limit};
-    const VkPipeline pipeline = impl_->pipeline.pipeline(0, kind_variant(binding.kind));
-    if (!pipeline)
+    const bool point_texels = binding.point_texels != VK_NULL_HANDLE;
+    if (!impl_->pipeline.pipeline(query_module(point_texels, false), kind_variant(binding.kind)))
         return Error{"the query binding was made by another query (bind the ADF with this one)",
                      ErrorKind::invalid_argument};
     // The records' camera texels are the tracer's alone; the query reads the others.
     auto frame = plan_instances(adf, TraceCamera{}, instances);
     if (!frame) return frame.error();
     if (count == 0) return success();
+    const std::uint32_t bvh_instances = std::uint32_t(frame->bvh.size() / L::BVH_NODE_TEXELS + 1) / 2;
+    const VkPipeline pipeline =
+        impl_->pipeline.pipeline(query_module(point_texels, bvh_instances == 1), kind_variant(binding.kind));
 
     vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_PIPELINE_STAGE_TRANSFER_BIT, 0, 0, nullptr, 0,
                          nullptr, 0, nullptr);
@@ -255,8 +322,7 @@ Result<void> Query::record(VkCommandBuffer cmd, const QueryBinding& binding, con
                        VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_ACCESS_SHADER_READ_BIT);
 
     L::QueryParams params{};
-    params.count =
-        glm::uvec4(std::uint32_t(count), 0u, std::uint32_t(frame->bvh.size() / L::BVH_NODE_TEXELS + 1) / 2, 0u);
+    params.count = glm::uvec4(std::uint32_t(count), 0u, bvh_instances, 0u);
     vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, pipeline);
     vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, impl_->pipeline.layout, 0, 1, &binding.set, 0,
                             nullptr);
@@ -283,8 +349,9 @@ Result<std::vector<glm::vec4>> query_points(Context& context, Query& query, cons
                                             std::span<const glm::vec3> points) {
     std::vector<glm::vec4> results(points.size());
     if (points.empty()) return results;
-    const std::uint64_t batch =
-        std::min<std::uint64_t>(points.size(), context.properties().limits.maxStorageBufferRange / kQueryPointBytes);
+    const VkPhysicalDeviceLimits& limits = context.properties().limits;
+    const std::uint64_t batch = std::min<std::uint64_t>(
+        {points.size(), limits.maxStorageBufferRange / kQueryPointBytes, limits.maxTexelBufferElements});
     const std::uint32_t max_instances = std::uint32_t(std::max<std::size_t>(1, instances.size()));
     HostBuffer input, output;
     QueryBinding binding;
@@ -297,15 +364,18 @@ Result<std::vector<glm::vec4>> query_points(Context& context, Query& query, cons
         cleanup();
         return e;
     };
-    auto in = create_host_buffer(context, batch * kQueryPointBytes, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, "query points");
+    // The points through a texel view: lavapipe reads them with less work so (query.h).
+    auto in = create_host_buffer(context, batch * kQueryPointBytes,
+                                 VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT,
+                                 "query points");
     if (!in) return fail(in.error());
     input = in.value();
     auto out =
         create_host_buffer(context, batch * kQueryResultBytes, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, "query results");
     if (!out) return fail(out.error());
     output = out.value();
-    auto bound = query.bind(adf, {input.buffer.buffer, input.buffer.size, output.buffer.buffer, output.buffer.size},
-                            max_instances);
+    auto bound = query.bind(
+        adf, {input.buffer.buffer, input.buffer.size, output.buffer.buffer, output.buffer.size, true}, max_instances);
     if (!bound) return fail(bound.error());
     binding = bound.value();
     for (std::size_t first = 0; first < points.size(); first += batch) {
