@@ -9,8 +9,9 @@
 # callgrind for each vkadf binary given (default build/vkadf) and prints, per binary, the
 # instructions executed in code without a symbol (the JIT-compiled shaders) in millions.
 # Environment: SIZE (default 128x128; the count grows with the pixels), BENCH_ARGS (more bench
-# options, e.g. "--camera orbit:30,35,0.9 --effects"). Needs valgrind (apt-get install valgrind);
-# each run takes a minute or two.
+# options, e.g. "--camera orbit:30,35,0.9 --effects"); QUERY_POINTS=P.samples.bin counts the GPU
+# query instead (`VKADF query IN.adf --points P --gpu`: a 4,096-point warm-up and the points).
+# Needs valgrind (apt-get install valgrind); each run takes a minute or two.
 set -euo pipefail
 [ $# -ge 1 ] || { echo "usage: scripts/shader-work.sh IN.adf [VKADF...]" >&2; exit 2; }
 input=$1; shift
@@ -24,9 +25,13 @@ trap 'rm -rf "$work"' EXIT
 for bin in "${binaries[@]}"; do
   [ -x "$bin" ] || { echo "shader-work: '$bin' is not an executable" >&2; exit 1; }
   out="$work/callgrind.out"
-  valgrind --tool=callgrind --callgrind-out-file="$out" --dump-instr=no "$bin" bench "$input" \
-    --size "${SIZE:-128x128}" --frames 4 --warmup 1 --batch 1 "${extra[@]}" > "$work/bench.log" 2>&1 ||
-    { cat "$work/bench.log" >&2; echo "shader-work: $bin bench failed" >&2; exit 1; }
+  if [ -n "${QUERY_POINTS:-}" ]; then
+    job=(query "$input" --points "$QUERY_POINTS" --gpu)
+  else
+    job=(bench "$input" --size "${SIZE:-128x128}" --frames 4 --warmup 1 --batch 1 "${extra[@]}")
+  fi
+  valgrind --tool=callgrind --callgrind-out-file="$out" --dump-instr=no "$bin" "${job[@]}" > "$work/bench.log" 2>&1 ||
+    { cat "$work/bench.log" >&2; echo "shader-work: $bin ${job[0]} failed" >&2; exit 1; }
   # JIT code has no object file: callgrind names it [???].
   callgrind_annotate --threshold=100 "$out" 2>/dev/null | grep '\[???\]' |
     awk -v bin="$bin" '{ gsub(",", "", $1); s += $1 } END { printf "%s: %.1f M shader instructions\n", bin, s / 1e6 }'

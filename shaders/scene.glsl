@@ -145,7 +145,7 @@ BvhWalk bvh_walk() { return BvhWalk(0u, 0u, 0u); }
 bool walk_over(BvhWalk w) { return w.visited >= 2u * scene_instances; }
 
 const uint WALK_NEAR = 0u;          // boxes nearer to p than `bound`
-const uint WALK_NEAR_OR_INSIDE = 1u;  // those, and the boxes that hold p
+const uint WALK_NEAR_OR_INSIDE = 1u;  // those, and the boxes that hold p; the nearer child first
 const uint WALK_RAY = 2u;           // boxes the ray p + s l (inv: safe_inverse(l)) enters at s >= bound
 const uint WALK_DONE = 0xFFFFFFFFu;
 
@@ -168,8 +168,21 @@ uint next_walk_leaf(inout BvhWalk w, uint test, vec3 p, vec3 inv, float bound, u
             passes = gap < bound || (test == WALK_NEAR_OR_INSIDE && gap == 0.0);
         }
         if (passes && hi.w != BVH_LEAF && w.top < BVH_MAX_DEPTH) {
-            walk_stack[w.top++] = lo.w;
-            w.node = node + 1u;
+            uint near_child = node + 1u, far_child = lo.w;  // the left child is the next node
+            if (test == WALK_NEAR_OR_INSIDE) {
+                // The nearest instance is sought: the nearer child first, so that the best so far
+                // soon passes over the other. (Where p is inside both, the left one.)
+                float to_left = box_gap(texelFetch(bvh_texels, int(BVH_NODE_TEXELS * near_child)),
+                                        texelFetch(bvh_texels, int(BVH_NODE_TEXELS * near_child + 1u)), p);
+                float to_right = box_gap(texelFetch(bvh_texels, int(BVH_NODE_TEXELS * far_child)),
+                                         texelFetch(bvh_texels, int(BVH_NODE_TEXELS * far_child + 1u)), p);
+                if (to_right < to_left) {
+                    far_child = node + 1u;
+                    near_child = lo.w;
+                }
+            }
+            walk_stack[w.top++] = far_child;
+            w.node = near_child;
             continue;
         }
         bool found = passes && hi.w == BVH_LEAF && lo.w != skip;
@@ -424,8 +437,8 @@ vec4 no_distance() { return vec4(uintBitsToFloat(0x7F800000u), vec3(0.0)); }  //
 
 // The least world distance from p over the instances and its world gradient (vkadf/query.h);
 // `nearest`: the instance it comes from (INSTANCE_MISS, with no_distance(), when there are none).
-// Boxes farther than the best so far are passed over, unless p is inside them; of equal
-// distances the first found wins.
+// The walk goes to the nearer child first, and passes over boxes farther than the best so far
+// unless p is inside them; of equal distances the first found wins.
 vec4 scene_distance(vec3 p, out uint nearest) {
     vec4 best = no_distance();
     nearest = INSTANCE_MISS;
