@@ -389,6 +389,16 @@ TEST(Query, RecordsIntoTheHostsCommandBufferAndRefusesHostileCalls) {
     ASSERT_FALSE(too_large);
     EXPECT_EQ(too_large.error().kind, ErrorKind::limit);
     EXPECT_FALSE(query.bind(gpu_adf, QueryBuffers{}));
+    // Through a texel view the points buffer holds at most maxTexelBufferElements points.
+    const std::uint32_t device_texels = limits.maxTexelBufferElements;
+    limits.maxTexelBufferElements = n - 1;
+    QueryBuffers viewed = buffers;
+    viewed.points_texel_view = true;
+    auto too_many_texels = query.bind(gpu_adf, viewed);
+    limits.maxTexelBufferElements = device_texels;
+    ASSERT_FALSE(too_many_texels);
+    EXPECT_EQ(too_many_texels.error().kind, ErrorKind::limit);
+    EXPECT_NE(too_many_texels.message().find("points_texel_view"), std::string::npos) << too_many_texels.message();
     auto second_binding = query.bind(gpu_adf, buffers);
     ASSERT_TRUE(second_binding);
     auto third_binding = query.bind(gpu_adf, buffers);
