@@ -122,7 +122,7 @@ Result<GpuRun> query_on_gpu(const QueryOptions& o, const AdfScene& scene, const 
     std::vector<std::uint32_t> nearest;
     std::vector<double> gpu_seconds, reference_seconds, speedups;
     {
-        auto query = Query::create(context, {{query_kind(gpu_adf)}});
+        auto query = Query::create(context);  // bind() compiles the two pipelines query_points uses
         if (!query) {
             destroy_gpu_adf(context, gpu_adf);
             return query.error();
