@@ -127,32 +127,25 @@ Result<GpuRun> query_on_gpu(const QueryOptions& o, const AdfScene& scene, const 
             destroy_gpu_adf(context, gpu_adf);
             return query.error();
         }
-        const std::size_t warm = std::min<std::size_t>(points.size(), 4096);
-        auto warmed = query_points(context, *query.value(), gpu_adf, instances, std::span(points).first(warm));
-        if (!warmed) {
+        auto give_up = [&](const Error& e) -> Result<GpuRun> {
             query.value().reset();
             destroy_gpu_adf(context, gpu_adf);
-            return warmed.error();
-        }
+            return e;
+        };
+        const std::size_t warm = std::min<std::size_t>(points.size(), 4096);
+        auto warmed = query_points(context, *query.value(), gpu_adf, instances, std::span(points).first(warm));
+        if (!warmed) return give_up(warmed.error());
         for (int round = 0; round < o.rounds; ++round) {
             auto start = std::chrono::steady_clock::now();
             auto queried = query_points(context, *query.value(), gpu_adf, instances, points);
             gpu_seconds.push_back(seconds_since(start));
-            if (!queried) {
-                query.value().reset();
-                destroy_gpu_adf(context, gpu_adf);
-                return queried.error();
-            }
+            if (!queried) return give_up(queried.error());
             results = std::move(queried.value());
             if (!o.check) continue;
             start = std::chrono::steady_clock::now();
             auto referenced = query_reference(scene.adfs, instances, points, &nearest);
             reference_seconds.push_back(seconds_since(start));
-            if (!referenced) {
-                query.value().reset();
-                destroy_gpu_adf(context, gpu_adf);
-                return referenced.error();
-            }
+            if (!referenced) return give_up(referenced.error());
             reference = std::move(referenced.value());
             speedups.push_back(reference_seconds.back() / std::max(gpu_seconds.back(), 1e-9));
         }
