@@ -242,7 +242,8 @@ TEST(Query, EveryModuleGivesTheSameBits) {
 // Several instances of two ADFs: a bunny as it is, a bunny turned and scaled by 1.5, a sphere
 // scaled 0.5, 1.2, 0.8 (its distances a lower bound through the smallest singular value) and a
 // mirrored sphere. The nearest instance decides; the GPU's BVH walk passes over boxes farther
-// than the best, the reference over bounding boxes: the same results.
+// than the best, the reference over bounding boxes: the same results, wherever a point comes in
+// the order of the points.
 TEST(Query, SceneOfSeveralInstancesMatchesTheReference) {
     auto context = test::validated_context();
     ASSERT_TRUE(context);
@@ -276,8 +277,24 @@ TEST(Query, SceneOfSeveralInstancesMatchesTheReference) {
     auto query = Query::create(*context, {{query_kind(gpu_adf)}});
     ASSERT_TRUE(query) << query.message();
     auto queried = query_points(*context, *query.value(), gpu_adf, instances, points);
+    // query_points sends a scene's points in Morton order and puts the results back: points that
+    // are not finite go first, and still get NaN in their own places.
+    std::vector<glm::vec3> odd = points;
+    odd.insert(odd.begin() + 7, glm::vec3(std::nanf(""), 0.0f, 0.0f));
+    odd.push_back(glm::vec3(0.0f, -HUGE_VALF, 0.0f));
+    auto odd_queried = query_points(*context, *query.value(), gpu_adf, instances, odd);
     destroy_gpu_adf(*context, gpu_adf);
     ASSERT_TRUE(queried) << queried.message();
+    ASSERT_TRUE(odd_queried) << odd_queried.message();
+    ASSERT_EQ(odd_queried->size(), points.size() + 2);
+    for (std::size_t i = 0, j = 0; i < odd.size(); ++i) {
+        const glm::vec4 got = (*odd_queried)[i];
+        if (i == 7 || i + 1 == odd.size()) {
+            EXPECT_TRUE(std::isnan(got.x) && std::isnan(got.y) && std::isnan(got.z) && std::isnan(got.w)) << i;
+            continue;
+        }
+        EXPECT_EQ(std::memcmp(&got, &(*queried)[j++], sizeof(glm::vec4)), 0) << i;
+    }
     std::vector<std::uint32_t> nearest;
     auto reference = query_reference(adfs, instances, points, &nearest);
     ASSERT_TRUE(reference) << reference.message();

@@ -132,7 +132,8 @@ private:
 };
 
 // The whole query, blocking, for tools and tests: host-visible buffers of its own (in batches of
-// what maxStorageBufferRange allows), bind, record, submit to the context's queue and wait. Like
+// what maxStorageBufferRange allows), bind, record, submit to the context's queue and wait. With
+// more than one instance it sends the points in Morton order (the results come back in theirs). Like
 // upload_adf it submits, so it must not run while another thread submits to the same queue.
 Result<std::vector<glm::vec4>> query_points(Context& context, Query& query, const GpuAdf& adf,
                                             std::span<const TraceInstance> instances,

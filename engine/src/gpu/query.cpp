@@ -1,6 +1,7 @@
 #include "vkadf/query.h"
 
 #include <algorithm>
+#include <cmath>
 #include <cstring>
 #include <string>
 #include <utility>
@@ -344,11 +345,53 @@ Result<void> Query::record(VkCommandBuffer cmd, const QueryBinding& binding, con
     return success();
 }
 
+namespace {
+
+// 10 bits of v spread to every third bit (bit k to bit 3k).
+std::uint32_t spread_bits(std::uint32_t v) {
+    v &= 0x3FFu;
+    v = (v | (v << 16)) & 0x030000FFu;
+    v = (v | (v << 8)) & 0x0300F00Fu;
+    v = (v | (v << 4)) & 0x030C30C3u;
+    return (v | (v << 2)) & 0x09249249u;
+}
+
+// The points' indices in Morton order over their box (10 bits an axis; points with a coordinate
+// that is not finite first): neighbours in space become neighbours in a SIMD group, so that the
+// group's lanes walk the same instances. That took a third to a half off scene queries of
+// points spread over the scene's box (docs/performance-log.md); a single instance has no walk
+// to share and gains nothing.
+std::vector<std::uint32_t> morton_order(std::span<const glm::vec3> points) {
+    glm::vec3 lo(HUGE_VALF), hi(-HUGE_VALF);
+    auto finite = [](glm::vec3 p) { return std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z); };
+    for (glm::vec3 p : points)
+        if (finite(p)) lo = glm::min(lo, p), hi = glm::max(hi, p);
+    const glm::vec3 scale = 1023.0f / glm::max(hi - lo, glm::vec3(1e-30f));
+    std::vector<std::uint64_t> keyed(points.size());
+    for (std::size_t i = 0; i < points.size(); ++i) {
+        std::uint32_t code = 0;
+        if (finite(points[i])) {
+            const glm::uvec3 q = glm::uvec3(glm::clamp((points[i] - lo) * scale, glm::vec3(0.0f), glm::vec3(1023.0f)));
+            code = 1u + (spread_bits(q.x) | (spread_bits(q.y) << 1) | (spread_bits(q.z) << 2));
+        }
+        keyed[i] = (std::uint64_t(code) << 32) | i;
+    }
+    std::sort(keyed.begin(), keyed.end());
+    std::vector<std::uint32_t> order(points.size());
+    for (std::size_t i = 0; i < points.size(); ++i) order[i] = std::uint32_t(keyed[i]);
+    return order;
+}
+
+}  // namespace
+
 Result<std::vector<glm::vec4>> query_points(Context& context, Query& query, const GpuAdf& adf,
                                             std::span<const TraceInstance> instances,
                                             std::span<const glm::vec3> points) {
     std::vector<glm::vec4> results(points.size());
     if (points.empty()) return results;
+    // Each point's result is its own, so the order changes nothing but the time.
+    const std::vector<std::uint32_t> order =
+        instances.size() > 1 && points.size() <= UINT32_MAX ? morton_order(points) : std::vector<std::uint32_t>{};
     const VkPhysicalDeviceLimits& limits = context.properties().limits;
     const std::uint64_t batch = std::min<std::uint64_t>(
         {points.size(), limits.maxStorageBufferRange / kQueryPointBytes, limits.maxTexelBufferElements});
@@ -381,7 +424,8 @@ Result<std::vector<glm::vec4>> query_points(Context& context, Query& query, cons
     for (std::size_t first = 0; first < points.size(); first += batch) {
         const std::size_t n = std::min<std::size_t>(batch, points.size() - first);
         auto* dst = static_cast<glm::vec4*>(input.mapped);
-        for (std::size_t i = 0; i < n; ++i) dst[i] = glm::vec4(points[first + i], 1.0f);
+        for (std::size_t i = 0; i < n; ++i)
+            dst[i] = glm::vec4(points[order.empty() ? first + i : order[first + i]], 1.0f);
         Result<void> recorded = success();
         Result<void> run = submit_and_wait(context, [&](VkCommandBuffer cmd) {
             recorded = query.record(cmd, binding, adf, instances, n);
@@ -390,7 +434,11 @@ Result<std::vector<glm::vec4>> query_points(Context& context, Query& query, cons
         });
         if (!recorded) return fail(recorded.error());
         if (!run) return fail(run.error());
-        std::memcpy(results.data() + first, output.mapped, n * kQueryResultBytes);
+        const auto* got = static_cast<const glm::vec4*>(output.mapped);
+        if (order.empty())
+            std::memcpy(results.data() + first, got, n * kQueryResultBytes);
+        else
+            for (std::size_t i = 0; i < n; ++i) results[order[first + i]] = got[i];
     }
     cleanup();
     return results;
