@@ -278,10 +278,11 @@ VKADF_CONST BINDING_PROBE_CELLS = 5u;    // probe: storage buffer uvec4 (leaf le
 // The query (vkadf/query.h) binds the ADF (0-2), the instances and their BVH (9, 10) and these:
 VKADF_CONST BINDING_QUERY_POINTS = 3u;   // query: storage buffer vec4 (world xyz; w unused)
 VKADF_CONST BINDING_QUERY_RESULTS = 4u;  // query: storage buffer vec4 (world distance, world gradient)
-// or, where the host made its points buffer for a texel view too (QueryBuffers::points_texel_view),
-// this view of it, R32G32B32A32_UINT (the floats' bits): lavapipe loads a storage buffer lane by
-// lane and component by component, an eighth of a one-instance query's work, and fetches texels
-// as one gather. (An image store of the results cost more than the storage buffer's.)
+// Where the host made its points buffer for a texel view too (QueryBuffers::points_texel_view),
+// the points come instead through this view of it, R32G32B32A32_UINT (the floats' bits): lavapipe
+// loads a storage buffer lane by lane and component by component, an eighth of a one-instance
+// query's work, and fetches texels as one gather. (An image store of the results cost more than
+// the storage buffer's stores, so the results stay in binding 4.)
 VKADF_CONST BINDING_QUERY_POINT_TEXELS = 5u;  // query: uniform texel buffer, the points
 
 // Specialization constants of every pipeline: the reconstruction mode (MODE_*), the gradient
