@@ -6,6 +6,8 @@
 #include <string>
 #include <utility>
 
+#include <glm/gtc/bitfield.hpp>
+
 #include "gpu/context_internal.h"
 #include "gpu/frame_plan.h"
 #include "gpu/instance_buffers.h"
@@ -347,15 +349,6 @@ Result<void> Query::record(VkCommandBuffer cmd, const QueryBinding& binding, con
 
 namespace {
 
-// 10 bits of v spread to every third bit (bit k to bit 3k).
-std::uint32_t spread_bits(std::uint32_t v) {
-    v &= 0x3FFu;
-    v = (v | (v << 16)) & 0x030000FFu;
-    v = (v | (v << 8)) & 0x0300F00Fu;
-    v = (v | (v << 4)) & 0x030C30C3u;
-    return (v | (v << 2)) & 0x09249249u;
-}
-
 // The points' indices in Morton order over their box (10 bits an axis; points with a coordinate
 // that is not finite first): neighbours in space become neighbours in a SIMD group, so that the
 // group's lanes walk the same instances. That took a third to a half off scene queries of
@@ -372,7 +365,8 @@ std::vector<std::uint32_t> morton_order(std::span<const glm::vec3> points) {
         std::uint32_t code = 0;
         if (finite(points[i])) {
             const glm::uvec3 q = glm::uvec3(glm::clamp((points[i] - lo) * scale, glm::vec3(0.0f), glm::vec3(1023.0f)));
-            code = 1u + (spread_bits(q.x) | (spread_bits(q.y) << 1) | (spread_bits(q.z) << 2));
+            code =
+                1u + std::uint32_t(glm::bitfieldInterleave(std::uint16_t(q.x), std::uint16_t(q.y), std::uint16_t(q.z)));
         }
         keyed[i] = (std::uint64_t(code) << 32) | i;
     }
