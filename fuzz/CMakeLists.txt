@@ -19,6 +19,11 @@ foreach(layer vkadf_format vkadf_gpu vkadf_build vkadf_present)
   target_compile_options(${layer} PRIVATE ${fuzz_flags})
 endforeach()
 
+# Embree picks its BVH layout by the CPU's ISA (SSE, AVX2, AVX-512), and the layout decides how
+# often the instrumented distance code is called back; one ISA and one thread everywhere keeps the
+# deterministic run (scripts/fuzz.sh --ci) the same on the CI machine as on any other.
+target_compile_definitions(vkadf_build PRIVATE VKADF_EMBREE_DEVICE_CONFIG="isa=sse4.2,threads=1")
+
 foreach(name fuzz_adf fuzz_gltf fuzz_scene)
   add_executable(${name} ${name}.cpp)
   target_link_libraries(${name} PRIVATE vkadf ZLIB::ZLIB)

@@ -119,6 +119,8 @@ explore() {
 #  - threads: Embree builds its BVH with TBB threads, and the BVH (so the number of callbacks
 #    into the instrumented distance code, so the coverage counters) depends on their timing.
 #    On one CPU (taskset) TBB runs no worker threads;
+#  - Embree's ISA: its BVH differs between SSE, AVX2 and AVX-512, so the fuzz build pins it to
+#    SSE4.2 whatever the CPU (fuzz/CMakeLists.txt);
 #  - addresses: -use_cmp=0, because compared pointers (different with every ASLR layout) would
 #    otherwise end up in the mutation dictionary. (fuzz/CMakeLists.txt also leaves out the
 #    stack-depth coverage, which depends on the stack's address.)

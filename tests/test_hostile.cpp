@@ -842,7 +842,8 @@ TEST(HostileGltf, MissingOrShortBuffers) {
         g.bin_trim = trim;
         t.expect_refused(g, "BIN chunk short by " + std::to_string(trim));
     }
-    for (const char* buffers : {"[]", "[{\"byteLength\":100000}]", "[{\"byteLength\":48,\"uri\":\"missing.bin\"}]",
+    for (const char* buffers : {"[]", "[{\"byteLength\":0}]", "[{\"byteLength\":48},{\"byteLength\":0}]",
+                                "[{\"byteLength\":100000}]", "[{\"byteLength\":48,\"uri\":\"missing.bin\"}]",
                                 "[{\"byteLength\":48,\"uri\":\"data:application/octet-stream;base64,AAAA\"}]",
                                 "[{\"byteLength\":48,\"uri\":\"/etc/passwd\"}]"}) {
         g = tetra();
@@ -1016,6 +1017,28 @@ TEST(HostileGltf, FuzzRegressionHugeCoordinate) {
 // progress without producing leaves, and the work stack grows until memory runs out (> 2 GB
 // in 7 s under the fuzzer). Correct behaviour: create() returns, with an oracle or an Error,
 // within a modest amount of memory (capped here at 256 MiB, which throws instead).
+// Found by fuzz_gltf (tests/fuzz_corpus/regressions/gltf-glb-buffer-byte-length-zero): tinygltf
+// 2.7 throws std::out_of_range for a .glb buffer without a uri whose byteLength is 0. The loader
+// must refuse it with a message that names the buffer, whether or not the JSON needs the pre-pass
+// (this one names EXT_mesh_gpu_instancing, so it takes it).
+TEST(HostileGltf, FuzzRegressionEmptyEmbeddedBuffer) {
+    std::ifstream in(
+        std::string(VKADF_SOURCE_DIR) + "/tests/fuzz_corpus/regressions/gltf-glb-buffer-byte-length-zero",
+        std::ios::binary);
+    const Bytes b((std::istreambuf_iterator<char>(in)), {});
+    ASSERT_FALSE(b.empty());
+    auto scene = load_gltf_scene_from_memory(b.data(), b.size(), "regression.glb");
+    ASSERT_FALSE(scene);
+    EXPECT_NE(scene.message().find("buffer 0 has no uri and byteLength 0"), std::string::npos) << scene.message();
+
+    Glb g = tetra();
+    g.buffers = "[{\"byteLength\":0}]";
+    const Bytes plain = g.bytes();
+    auto mesh = load_gltf_from_memory(plain.data(), plain.size(), "plain.glb");
+    ASSERT_FALSE(mesh);
+    EXPECT_NE(mesh.message().find("buffer 0 has no uri and byteLength 0"), std::string::npos) << mesh.message();
+}
+
 TEST(HostileGltf, FuzzRegressionWindingNumberMemory) {
     std::ifstream in(
         std::string(VKADF_SOURCE_DIR) + "/tests/fuzz_corpus/regressions/gltf-winding-number-unbounded-memory",

@@ -44,6 +44,14 @@ inline Result<void> validate_mesh(const Mesh& mesh, const char* who) {
     return success();
 }
 
+// The fuzz build pins Embree to one ISA and one thread (fuzz/CMakeLists.txt): Embree's BVH, and
+// so the number of callbacks into the instrumented distance code, differs between SSE, AVX2 and
+// AVX-512, and scripts/fuzz.sh --ci must explore the same inputs on every machine.
+#ifndef VKADF_EMBREE_DEVICE_CONFIG
+#define VKADF_EMBREE_DEVICE_CONFIG nullptr
+#endif
+inline RTCDevice new_embree_device() { return rtcNewDevice(VKADF_EMBREE_DEVICE_CONFIG); }
+
 static_assert(sizeof(glm::vec3) == 12 && sizeof(glm::uvec3) == 12, "Embree reads packed float3/uint3");
 
 class EmbreeScene {
@@ -67,7 +75,7 @@ public:
         Result<void> valid = validate_mesh(mesh, who);
         if (!valid) return valid.error();
         EmbreeScene s;
-        s.device_ = rtcNewDevice(nullptr);
+        s.device_ = new_embree_device();
         if (!s.device_)
             return Error{std::string(who) + ": cannot create an Embree device (" +
                          embree_error_name(rtcGetDeviceError(nullptr)) + ")"};

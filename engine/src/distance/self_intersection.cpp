@@ -250,7 +250,7 @@ Result<SelfIntersections> find_self_intersections(const Mesh& mesh, const std::v
         const glm::vec3 lo = glm::min(p[0], glm::min(p[1], p[2])), hi = glm::max(p[0], glm::max(p[1], p[2]));
         state.bounds[t] = {lo.x, lo.y, lo.z, hi.x, hi.y, hi.z};
     }
-    RTCDevice device = rtcNewDevice(nullptr);
+    RTCDevice device = new_embree_device();
     if (!device) return Error{"self-intersection test: cannot create an Embree device"};
     RTCScene scene = rtcNewScene(device);
     // rtcCollide takes user geometry only: the primitives are the triangles' bounding boxes.

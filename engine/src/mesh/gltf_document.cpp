@@ -23,7 +23,9 @@
 // leave the Debian package for one that is not.
 #include <cmath>
 #include <cstring>
+#include <exception>
 #include <limits>
+#include <new>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -377,6 +379,25 @@ bool no_read(std::vector<unsigned char>*, std::string* err, const std::string& p
 }
 bool no_write(std::string*, const std::string&, const std::vector<unsigned char>&, void*) { return false; }
 
+// tinygltf 2.7 throws std::out_of_range (vector::at on the empty data) for a .glb buffer that has
+// no uri and byteLength 0. Names such a buffer, for the message; empty when there is none.
+std::string empty_embedded_buffer(std::string_view text) {
+    json root = json::parse(text.begin(), text.end(), nullptr, false);
+    if (!root.is_object()) return {};
+    auto buffers = root.find("buffers");
+    if (buffers == root.end() || !buffers->is_array()) return {};
+    for (std::size_t i = 0; i < buffers->size(); ++i) {
+        const json& b = (*buffers)[i];
+        if (!b.is_object() || b.contains("uri")) continue;
+        auto length = b.find("byteLength");
+        if (length != b.end() && length->is_number() && length->get<double>() == 0.0)
+            return "buffer " + std::to_string(i) +
+                   " has no uri and byteLength 0: in a .glb such a buffer is the BIN chunk and must hold data "
+                   "(set byteLength to the bytes it uses, or remove the buffer and the views on it)";
+    }
+    return {};
+}
+
 void put_u32(std::vector<std::uint8_t>& out, std::size_t at, std::uint32_t v) {
     for (int i = 0; i < 4; ++i) out[at + i] = std::uint8_t(v >> (8 * i));
 }
@@ -451,12 +472,23 @@ Result<Document> read_document(const std::uint8_t* data, std::size_t size, const
         parser.SetFsCallbacks(tinygltf::FsCallbacks{no_file_exists, no_expand, no_read, no_write, nullptr});
     std::string err, warn;
     bool parsed = false;
-    if (glb)
-        parsed =
-            parser.LoadBinaryFromMemory(&doc.model, &err, &warn, bytes, static_cast<unsigned int>(length), base_dir);
-    else
-        parsed = parser.LoadASCIIFromString(&doc.model, &err, &warn, reinterpret_cast<const char*>(bytes),
-                                            static_cast<unsigned int>(length), base_dir);
+    // tinygltf reports bad input through `err`, except where it has a bug; an exception it throws
+    // must still come back as this file's error, never end the host.
+    try {
+        if (glb)
+            parsed = parser.LoadBinaryFromMemory(&doc.model, &err, &warn, bytes, static_cast<unsigned int>(length),
+                                                 base_dir);
+        else
+            parsed = parser.LoadASCIIFromString(&doc.model, &err, &warn, reinterpret_cast<const char*>(bytes),
+                                                static_cast<unsigned int>(length), base_dir);
+    } catch (const std::bad_alloc&) {
+        return fail(name, "tinygltf ran out of memory reading it", ErrorKind::out_of_memory);
+    } catch (const std::exception& e) {
+        const std::string why = empty_embedded_buffer(
+            rewritten.empty() ? std::string_view(reinterpret_cast<const char*>(json_begin), json_size) : rewritten);
+        return fail(name, why.empty() ? std::string("tinygltf failed on it (") + e.what() + "); the file is malformed"
+                                      : why);
+    }
     if (!parsed) {
         while (!err.empty() && (err.back() == '\n' || err.back() == ' ')) err.pop_back();
         return fail(name, "tinygltf cannot parse it: " + (err.empty() ? std::string("unknown error") : err));
