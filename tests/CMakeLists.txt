@@ -19,7 +19,13 @@ foreach(source ${test_sources})
     VKADF_SHARED_DIR="${VKADF_SHARED_DIR}"
     VKADF_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
     VKADF_CLI="$<TARGET_FILE:vkadf_cli>")
-  add_dependencies(${name} vkadf_cli)
+  # Only the tests that run the command line wait for it: the sanitizer build (scripts/sanitize.sh)
+  # builds just the executables it runs, and the CLI would be half of that build's time.
+  file(READ "${source}" test_text)
+  string(FIND "${test_text}" "VKADF_CLI" runs_cli)
+  if(NOT runs_cli EQUAL -1)
+    add_dependencies(${name} vkadf_cli)
+  endif()
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 endforeach()
 
