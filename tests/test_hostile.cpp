@@ -1022,9 +1022,8 @@ TEST(HostileGltf, FuzzRegressionHugeCoordinate) {
 // must refuse it with a message that names the buffer, whether or not the JSON needs the pre-pass
 // (this one names EXT_mesh_gpu_instancing, so it takes it).
 TEST(HostileGltf, FuzzRegressionEmptyEmbeddedBuffer) {
-    std::ifstream in(
-        std::string(VKADF_SOURCE_DIR) + "/tests/fuzz_corpus/regressions/gltf-glb-buffer-byte-length-zero",
-        std::ios::binary);
+    std::ifstream in(std::string(VKADF_SOURCE_DIR) + "/tests/fuzz_corpus/regressions/gltf-glb-buffer-byte-length-zero",
+                     std::ios::binary);
     const Bytes b((std::istreambuf_iterator<char>(in)), {});
     ASSERT_FALSE(b.empty());
     auto scene = load_gltf_scene_from_memory(b.data(), b.size(), "regression.glb");

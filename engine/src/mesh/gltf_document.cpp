@@ -486,8 +486,8 @@ Result<Document> read_document(const std::uint8_t* data, std::size_t size, const
     } catch (const std::exception& e) {
         const std::string why = empty_embedded_buffer(
             rewritten.empty() ? std::string_view(reinterpret_cast<const char*>(json_begin), json_size) : rewritten);
-        return fail(name, why.empty() ? std::string("tinygltf failed on it (") + e.what() + "); the file is malformed"
-                                      : why);
+        return fail(name,
+                    why.empty() ? std::string("tinygltf failed on it (") + e.what() + "); the file is malformed" : why);
     }
     if (!parsed) {
         while (!err.empty() && (err.back() == '\n' || err.back() == ' ')) err.pop_back();
