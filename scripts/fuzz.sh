@@ -118,7 +118,9 @@ explore() {
 #    (-seed_inputs) rather than in the file system's directory order;
 #  - threads: Embree builds its BVH with TBB threads, and the BVH (so the number of callbacks
 #    into the instrumented distance code, so the coverage counters) depends on their timing.
-#    On one CPU (taskset) TBB runs no worker threads;
+#    On one CPU (taskset) TBB runs no worker threads, and neither does vkadf's own pool
+#    (hardware_threads() counts the CPUs the process may use): its loops' instrumented edges
+#    would otherwise count differently with each interleaving of the two threads;
 #  - Embree's ISA: its BVH differs between SSE, AVX2 and AVX-512, so the fuzz build pins it to
 #    SSE4.2 whatever the CPU (fuzz/CMakeLists.txt);
 #  - addresses: -use_cmp=0, because compared pointers (different with every ASLR layout) would

@@ -16,7 +16,10 @@ cpu_runs=(test_reconstruct test_build test_adf_file test_present test_mesh test_
 gpu_runs=("test_hostile:*Upload*:*Control*" test_gpu)
 
 start=$(date +%s)
-cmake -S "$root" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DVKADF_SANITIZE=ON >/dev/null || exit 100
+# -O1 with line tables, as the ASan documentation suggests: half the compile time of -O2 -g (the
+# CI's longest build), and reports still name each frame's file and line.
+cmake -S "$root" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1 -DNDEBUG" \
+      -DVKADF_SANITIZE=ON >/dev/null || exit 100
 targets=()
 for run in "${cpu_runs[@]}" "${gpu_runs[@]}"; do targets+=("${run%%:*}"); done
 if ! ninja -C "$build" $(printf '%s\n' "${targets[@]}" | sort -u) >"$build/sanitize_build.log" 2>&1; then

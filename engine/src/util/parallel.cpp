@@ -7,9 +7,24 @@
 #include <thread>
 #include <vector>
 
+#ifdef __linux__
+#include <sched.h>
+#endif
+
 namespace vkadf {
 
-unsigned hardware_threads() { return std::max(1u, std::thread::hardware_concurrency()); }
+// The CPUs this process may run on (taskset, a container's cpuset), not all of the machine's
+// (std::thread::hardware_concurrency): threads beyond them only take turns. One CPU means no
+// workers at all, so a process pinned to one (scripts/fuzz.sh --ci) runs every loop serially.
+unsigned hardware_threads() {
+#ifdef __linux__
+    cpu_set_t allowed;
+    CPU_ZERO(&allowed);
+    if (sched_getaffinity(0, sizeof allowed, &allowed) == 0 && CPU_COUNT(&allowed) > 0)
+        return unsigned(CPU_COUNT(&allowed));
+#endif
+    return std::max(1u, std::thread::hardware_concurrency());
+}
 
 namespace {
 
