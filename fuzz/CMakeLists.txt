@@ -15,7 +15,9 @@ endif()
 # reproducible.
 set(fuzz_flags -fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-coverage=stack-depth
                -fno-sanitize-recover=undefined -fno-omit-frame-pointer -g)
-foreach(layer vkadf_format vkadf_gpu vkadf_build vkadf_present)
+# The targets read files and meshes only: the format and build layers, not the GPU or present
+# ones (which the fuzz build then does not compile).
+foreach(layer vkadf_format vkadf_build)
   target_compile_options(${layer} PRIVATE ${fuzz_flags})
 endforeach()
 
@@ -26,7 +28,7 @@ target_compile_definitions(vkadf_build PRIVATE VKADF_EMBREE_DEVICE_CONFIG="isa=s
 
 foreach(name fuzz_adf fuzz_gltf fuzz_scene)
   add_executable(${name} ${name}.cpp)
-  target_link_libraries(${name} PRIVATE vkadf ZLIB::ZLIB)
+  target_link_libraries(${name} PRIVATE vkadf_build ZLIB::ZLIB)
   # fuzz_adf also checks the GPU layout, an engine-internal header (engine/src/format).
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/engine/src ${PROJECT_SOURCE_DIR})
   target_compile_options(${name} PRIVATE ${fuzz_flags})
