@@ -14,6 +14,8 @@
 #include <thread>
 #include <vector>
 
+#include <sched.h>
+
 #include <gtest/gtest.h>
 
 #include "distance/closest_point.h"
@@ -581,6 +583,23 @@ TEST(ExactRayCaster, UnitCubeKnownHits) {
     EXPECT_EQ(hit.triangle, ~0u);
     hit = (*caster)->intersect({0.5f, 0.5f, 3.0f}, {0.0f, 0.0f, 0.0f});
     EXPECT_TRUE(std::isinf(hit.t));
+}
+
+// The pool's size follows the CPUs the process may use (taskset, a cpuset), not the machine's:
+// pinned to one CPU, vkadf runs no worker thread (scripts/fuzz.sh --ci depends on it).
+TEST(Parallel, HardwareThreadsAreTheAllowedCpus) {
+    cpu_set_t before;
+    ASSERT_EQ(sched_getaffinity(0, sizeof before, &before), 0);
+    EXPECT_EQ(hardware_threads(), unsigned(CPU_COUNT(&before)));
+    int first = 0;
+    while (!CPU_ISSET(first, &before)) ++first;
+    cpu_set_t one;
+    CPU_ZERO(&one);
+    CPU_SET(first, &one);
+    ASSERT_EQ(sched_setaffinity(0, sizeof one, &one), 0);
+    const unsigned pinned = hardware_threads();
+    ASSERT_EQ(sched_setaffinity(0, sizeof before, &before), 0);
+    EXPECT_EQ(pinned, 1u);
 }
 
 TEST(ExactRayCaster, ConcurrentCallsAgreeWithSerial) {
