@@ -1,6 +1,7 @@
 // A minimal parallel loop over [0, count) on the CPUs the process may use (hardware_threads),
-// run by a pool of workers started once per process. Work is handed out in chunks through an atomic counter, so uneven
-// items (cells near the surface) balance. Results must not depend on which thread ran a chunk.
+// run by a pool of workers started once per process. Work is handed out in chunks through an
+// atomic counter, so uneven items (cells near the surface) balance. Results must not depend on
+// which thread ran a chunk.
 #pragma once
 
 #include <cstddef>
